@@ -1,0 +1,93 @@
+"""The backend contract: one required method, `run_trial`, and a few optional ones.
+
+A backend is a small class. Its `Options` model validates its own section of the scenario
+(``backends.<name>``); `run_trial` turns a configuration and a trial into a `Trajectory`.
+A backend that can do many trials at once (the RFT solver integrates them as one vector)
+overrides `run_trials`. A backend never imports another backend, metrics or viewers, and a
+heavy dependency (pydrake) is imported inside the backend's methods, not at module import.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ValidationError
+
+from undulate import registry
+from undulate.scenario.configuration import Configuration, TrialSpec
+from undulate.scenario.loading import ScenarioError, format_validation_error
+from undulate.spec import StrictModel
+from undulate.termination.base import TerminationContext, TerminationRuleSpec, first_termination
+from undulate.trajectory import Outcome, Trajectory
+
+
+class BackendError(RuntimeError):
+    """A backend cannot run this configuration (for example, a terrain it does not support)."""
+
+
+class NoOptions(StrictModel):
+    """A backend without options of its own."""
+
+
+class Backend(abc.ABC):
+    """The base class of every backend."""
+
+    #: Registry name, as given to ``undulate run --backend NAME``.
+    name: ClassVar[str]
+    #: One line for ``undulate plugins``.
+    description: ClassVar[str] = ""
+    #: The model of the backend's scenario section ``backends.<name>``.
+    Options: ClassVar[type[BaseModel]] = NoOptions
+
+    def __init__(self, options: BaseModel | None = None) -> None:
+        self.options = options if options is not None else self.Options()
+
+    @classmethod
+    def options_from(cls, section: dict[str, Any] | None, source: str = "scenario") -> BaseModel:
+        """Validate this backend's scenario section; errors name ``backends.<name>.field``."""
+        try:
+            return cls.Options.model_validate(section or {})
+        except ValidationError as error:
+            text = format_validation_error(error, source)
+            raise ScenarioError(text.replace(f"{source}: ", f"{source}: backends.{cls.name}.")) from None
+
+    @classmethod
+    def for_configuration(cls, config: Configuration) -> Backend:
+        """An instance with the options the configuration's scenario gives."""
+        return cls(cls.options_from(config.scenario.backends.get(cls.name), config.scenario.name))
+
+    @abc.abstractmethod
+    def run_trial(self, config: Configuration, trial: TrialSpec) -> Trajectory:
+        """Simulate (or replay) one trial. Randomness comes only from `trial.rng()`."""
+
+    def run_trials(self, config: Configuration, trials: Sequence[TrialSpec]) -> list[Trajectory]:
+        """Run several trials of one configuration; override to vectorize."""
+        return [self.run_trial(config, trial) for trial in trials]
+
+
+def get_backend(name: str) -> type[Backend]:
+    """The backend class registered as `name`."""
+    cls = registry.get("backends", name)
+    if not (isinstance(cls, type) and issubclass(cls, Backend)):
+        raise BackendError(f"backend plugin {name!r} is not a subclass of undulate.Backend")
+    return cls
+
+
+def finish_trajectory(
+    trajectory: Trajectory, rules: list[TerminationRuleSpec], context: TerminationContext
+) -> Trajectory:
+    """Apply the termination rules: cut the record at the first firing and set the outcome.
+
+    The sample at which a rule fires is kept (it is the first evidence). A record that no rule
+    ends gets the outcome TIME_LIMIT.
+    """
+    hit = first_termination(rules, trajectory, context)
+    if hit is None:
+        trajectory.outcome, trajectory.reason = Outcome.TIME_LIMIT, "time_limit"
+        return trajectory
+    index, rule = hit
+    finished = trajectory.truncated(index + 1)
+    finished.outcome, finished.reason = rule.outcome, rule.reason
+    return finished

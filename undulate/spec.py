@@ -1,0 +1,68 @@
+"""Base models for the scenario: strict pydantic models and plugin-extensible sections.
+
+A section whose alternatives plugins may add (terrain, gait, controller, termination rules) is
+a `PluginSpec` with a ``kind`` field. `plugin_field` makes a pydantic field that looks ``kind`` up
+in the registry and validates the mapping against that plugin's own model, so a plugin's
+parameters are checked as strictly as the built-ins' and errors keep their full location.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    SerializeAsAny,
+    ValidationInfo,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+)
+from pydantic_core import PydanticCustomError
+
+
+class StrictModel(BaseModel):
+    """A scenario model: unknown keys are errors, values are re-validated on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class PluginSpec(StrictModel):
+    """A section whose ``kind`` names a registered plugin."""
+
+    kind: str
+
+
+def _resolver(registry_kind: str, base: type[PluginSpec]) -> Any:
+    def resolve(value: Any, handler: ValidatorFunctionWrapHandler, info: ValidationInfo) -> Any:
+        from undulate import registry
+
+        if isinstance(value, base):
+            return value
+        if not isinstance(value, dict):
+            raise PydanticCustomError(
+                "plugin_section", "expected a mapping with a 'kind' key, got {got}",
+                {"got": type(value).__name__},
+            )
+        kind = value.get("kind")
+        if kind is None:
+            raise PydanticCustomError(
+                "plugin_kind", "missing 'kind'; known: {known}",
+                {"known": ", ".join(registry.names(registry_kind))},
+            )
+        try:
+            model = registry.get(registry_kind, kind)
+        except registry.UnknownPluginError as error:
+            raise PydanticCustomError("plugin_kind", str(error)) from None
+        if not (isinstance(model, type) and issubclass(model, base)):
+            raise PydanticCustomError(
+                "plugin_kind", "plugin {kind!r} is not a {base}", {"kind": kind, "base": base.__name__}
+            )
+        return model.model_validate(value)
+
+    return resolve
+
+
+def plugin_field(registry_kind: str, base: type[PluginSpec]) -> Any:
+    """An annotated type for a section resolved through the registry kind `registry_kind`."""
+    return Annotated[SerializeAsAny[base], WrapValidator(_resolver(registry_kind, base))]

@@ -1,0 +1,132 @@
+"""The trajectory record: the one currency every backend produces and everything downstream reads.
+
+A `Trajectory` holds plain numpy arrays whose names carry their units, plus the outcome of the
+trial. A channel that a backend (or a hardware log) cannot supply is `None`, and `channels` lists
+the ones that are present, so a metric can refuse honestly instead of inventing data.
+
+Conventions (shared by every backend):
+- the channel axis is +x, the floor is z = 0, the channel centerline is y = 0;
+- body point 0 is the head module, point N the tail module; joint m (1-based, m = 1..N) joins
+  module m-1 and module m, so `joint_angles_rad[:, m-1]` is joint m of the paper's Eq. 1;
+- the robot travels head-first toward +x.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.floating[Any]]
+
+
+class Outcome(StrEnum):
+    """How a trial ended. Every trial ends with exactly one outcome and one reason string."""
+
+    EXITED = "exited"  # passed through the channel's end: success
+    TERMINATED = "terminated"  # a termination rule stopped it inside the channel: localized
+    TIME_LIMIT = "time_limit"  # ran every gait cycle without exiting or being terminated
+    FAILED = "failed"  # the simulation itself failed (divergence, exception, dead worker)
+
+
+#: Channel names, in the order the record stores them.
+CHANNELS = (
+    "com_m",
+    "body_points_m",
+    "joint_angles_rad",
+    "commanded_angles_rad",
+    "joint_torques_Nm",
+)
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """What one trial produced.
+
+    Attributes:
+        time_s: (T,) sample times [s], starting at 0, strictly increasing.
+        com_m: (T, 3) center of mass [m], or None.
+        body_points_m: (T, P, 3) module centers, head first [m], or None.
+        joint_angles_rad: (T, N) achieved joint angles [rad], or None.
+        commanded_angles_rad: (T, N) commanded joint angles [rad], or None.
+        joint_torques_Nm: (T, N) torque the actuators applied [N·m], or None.
+        outcome: how the trial ended.
+        reason: the termination rule's name or the failure message, one line.
+        wavelength_m: the gait's body wavelength along the channel, the unit of distance the
+            paper reports in [m].
+        period_s: the gait period, the paper's unit of time [s].
+        attrs: small JSON-able facts about the trial (backend, config and trial index, seed,
+            initial phase, ...).
+    """
+
+    time_s: FloatArray
+    outcome: Outcome
+    reason: str
+    wavelength_m: float
+    period_s: float
+    com_m: FloatArray | None = None
+    body_points_m: FloatArray | None = None
+    joint_angles_rad: FloatArray | None = None
+    commanded_angles_rad: FloatArray | None = None
+    joint_torques_Nm: FloatArray | None = None
+    attrs: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.outcome = Outcome(self.outcome)
+        self.time_s = np.asarray(self.time_s, dtype=float)
+        n_samples = self.time_s.shape[0]
+        if self.time_s.ndim != 1:
+            raise ValueError(f"time_s must be 1-D, got shape {self.time_s.shape}")
+        if n_samples > 1 and not np.all(np.diff(self.time_s) > 0):
+            raise ValueError("time_s must be strictly increasing")
+        expected_ndim = {
+            "com_m": 2,
+            "body_points_m": 3,
+            "joint_angles_rad": 2,
+            "commanded_angles_rad": 2,
+            "joint_torques_Nm": 2,
+        }
+        for name in CHANNELS:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = np.asarray(value)
+            if value.ndim != expected_ndim[name] or value.shape[0] != n_samples:
+                raise ValueError(
+                    f"{name} must have {expected_ndim[name]} dimensions and {n_samples} samples, "
+                    f"got shape {value.shape}"
+                )
+            setattr(self, name, value)
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        """Names of the channels this record holds."""
+        return tuple(name for name in CHANNELS if getattr(self, name) is not None)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples T."""
+        return int(self.time_s.shape[0])
+
+    def require(self, *names: str) -> None:
+        """Raise `MissingChannelError` unless every named channel is present."""
+        missing = [name for name in names if getattr(self, name) is None]
+        if missing:
+            raise MissingChannelError(missing, self.attrs.get("source", "this trajectory"))
+
+    def truncated(self, n_samples: int) -> Trajectory:
+        """The first `n_samples` samples, with the same outcome and attributes."""
+        fields = {name: getattr(self, name) for name in CHANNELS}
+        cut = {name: None if v is None else v[:n_samples] for name, v in fields.items()}
+        return dataclasses.replace(self, time_s=self.time_s[:n_samples], **cut)
+
+
+class MissingChannelError(LookupError):
+    """A metric or viewer needs a channel that this trajectory does not have."""
+
+    def __init__(self, missing: list[str], source: str) -> None:
+        self.missing = missing
+        super().__init__(f"{source} has no {', '.join(missing)} channel: this quantity is undefined")
