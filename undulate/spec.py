@@ -33,7 +33,7 @@ class PluginSpec(StrictModel):
     kind: str
 
 
-def _resolver(registry_kind: str, base: type[PluginSpec]) -> Any:
+def _resolver(registry_kind: str, base: type[PluginSpec], default_kind: str | None) -> Any:
     def resolve(value: Any, handler: ValidatorFunctionWrapHandler, info: ValidationInfo) -> Any:
         from undulate import registry
 
@@ -44,7 +44,7 @@ def _resolver(registry_kind: str, base: type[PluginSpec]) -> Any:
                 "plugin_section", "expected a mapping with a 'kind' key, got {got}",
                 {"got": type(value).__name__},
             )
-        kind = value.get("kind")
+        kind = value.get("kind", default_kind)
         if kind is None:
             raise PydanticCustomError(
                 "plugin_kind", "missing 'kind'; known: {known}",
@@ -58,11 +58,17 @@ def _resolver(registry_kind: str, base: type[PluginSpec]) -> Any:
             raise PydanticCustomError(
                 "plugin_kind", "plugin {kind!r} is not a {base}", {"kind": kind, "base": base.__name__}
             )
-        return model.model_validate(value)
+        return model.model_validate({**value, "kind": kind})
 
     return resolve
 
 
-def plugin_field(registry_kind: str, base: type[PluginSpec]) -> Any:
-    """An annotated type for a section resolved through the registry kind `registry_kind`."""
-    return Annotated[SerializeAsAny[base], WrapValidator(_resolver(registry_kind, base))]
+def plugin_field(registry_kind: str, base: type[PluginSpec], default_kind: str | None = None) -> Any:
+    """An annotated type for a section resolved through the registry kind `registry_kind`.
+
+    A section without ``kind`` takes `default_kind` (the kind of the section's default), so
+    ``gait: {cycles: 2}`` changes the default gait rather than failing; with no default kind the
+    key is required.
+    """
+    resolver = _resolver(registry_kind, base, default_kind)
+    return Annotated[SerializeAsAny[base], WrapValidator(resolver)]

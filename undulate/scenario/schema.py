@@ -128,9 +128,9 @@ class Scenario(StrictModel):
     name: str = Field("unnamed", description="short name, used in run directories")
     description: str = ""
     robot: RobotSpec = Field(default_factory=RobotSpec)
-    gait: plugin_field("gaits", GaitSpec) = Field(default_factory=SerpenoidGait)  # type: ignore[valid-type]
-    terrain: plugin_field("terrains", TerrainSpec) = Field(default_factory=AubryAndreTerrain)  # type: ignore[valid-type]
-    controller: plugin_field("controllers", ControllerSpec) = Field(default_factory=PDPositionController)  # type: ignore[valid-type]
+    gait: plugin_field("gaits", GaitSpec, "serpenoid") = Field(default_factory=SerpenoidGait)  # type: ignore[valid-type]
+    terrain: plugin_field("terrains", TerrainSpec, "aubry_andre") = Field(default_factory=AubryAndreTerrain)  # type: ignore[valid-type]
+    controller: plugin_field("controllers", ControllerSpec, "pd_position") = Field(default_factory=PDPositionController)  # type: ignore[valid-type]
     termination: list[plugin_field("termination_rules", TerminationRuleSpec)] = Field(  # type: ignore[valid-type]
         default_factory=_default_rules
     )

@@ -1,0 +1,235 @@
+"""The `undulate` command: a thin layer over `undulate.api` that parses arguments and reports.
+
+Bad input (a malformed scenario, an unknown plugin, an override that does not validate) prints
+one short message per problem on stderr and exits with status 2, with no traceback and nothing
+written. A run in which some trials failed exits with status 1 after finishing the others.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+from typing import Annotated, Any, NoReturn
+
+import typer
+import yaml
+from rich.console import Console
+from rich.table import Table
+
+from undulate import __version__, registry
+from undulate.scenario import ScenarioError
+
+app = typer.Typer(
+    name="undulate",
+    help="Simulate undulating robots in heterogeneous terrain and measure how they localize.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+errors = Console(stderr=True)
+
+EXIT_FAILED_TRIALS = 1
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+Overrides = Annotated[
+    list[str] | None,
+    typer.Argument(
+        help="Overrides applied to the YAML before validation, as key.path=value "
+        "(for example terrain.perturbing_top_height_d=0.5 or trials.count=100).",
+        show_default=False,
+    ),
+]
+ScenarioPath = Annotated[
+    Path, typer.Argument(help="The scenario YAML file.", show_default=False)
+]
+
+
+def _bad_input(message: str) -> NoReturn:
+    for line in str(message).splitlines() or ["error"]:
+        errors.print(f"[bold red]error:[/] {line}", highlight=False, markup=True, soft_wrap=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        console.print(f"undulate {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version_callback, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """Simulate undulating robots in heterogeneous terrain and measure how they localize."""
+
+
+@app.command()
+def validate(scenario: ScenarioPath, overrides: Overrides = None) -> None:
+    """Print the fully resolved scenario (every default filled in), or what is wrong with it."""
+    from undulate import api
+
+    try:
+        resolved = api.validate(scenario, overrides or [])
+    except (ScenarioError, registry.UnknownPluginError) as error:
+        _bad_input(str(error))
+    typer.echo(yaml.safe_dump(resolved.resolved_dict(), sort_keys=False), nl=False)
+
+
+@app.command()
+def plugins() -> None:
+    """List every registered plugin of every kind: name, where it comes from, what it is."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for kind in registry.KINDS:
+            typer.echo(kind)
+            found = registry.entries(kind)
+            if not found:
+                typer.echo("  (none)")
+            width = max((len(entry.name) for entry in found), default=0)
+            for entry in found:
+                obj, problem = registry.try_load(entry)
+                about = f"BROKEN: {problem}" if problem else _describe(obj)
+                typer.echo(f"  {entry.name:<{width}}  {entry.source}  {entry.target}  {about}")
+    for warning in caught:
+        errors.print(f"[yellow]warning:[/] {warning.message}", highlight=False)
+
+
+def _describe(obj: Any) -> str:
+    """A plugin's one-line description: its `description` attribute or its docstring's first line."""
+    text = getattr(obj, "description", "") or (getattr(obj, "__doc__", "") or "")
+    return str(text).strip().splitlines()[0] if str(text).strip() else ""
+
+
+def _summary_table(per_config: Any, title: str) -> Table:
+    """The per-configuration summary as a rich table, using the metrics' summary columns."""
+    from undulate.metrics import SUMMARY_COLUMNS
+
+    columns = [c for c in per_config.columns if c in SUMMARY_COLUMNS or c.count(".") > 0]
+    ordered = [c for c in per_config.columns if c.count(".") > 0 and c in columns]
+    ordered += [c for c in SUMMARY_COLUMNS if c in per_config.columns and c not in ordered]
+    table = Table(title=title)
+    for column in ordered:
+        table.add_column(column.split(".")[-1] if "." in column else column, justify="right")
+    for _, row in per_config.iterrows():
+        table.add_row(*(_cell(row[c]) for c in ordered))
+    return table
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return "nan" if value != value else f"{value:.3g}"
+    return str(value)
+
+
+@app.command()
+def run(
+    scenario: ScenarioPath,
+    overrides: Overrides = None,
+    backend: Annotated[
+        str, typer.Option("--backend", "-b", help="Backend to run: rft, drake, replay, or a plugin's name.")
+    ] = "rft",
+    trials: Annotated[
+        int | None, typer.Option(help="Trials per configuration (overrides trials.count).", min=1)
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Worker processes (default: the machine's cores).", min=1)
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Run directory (default: runs/<scenario>-<backend>); an existing one is resumed."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="The run's seed (overrides trials.seed).", min=0)
+    ] = None,
+    executor: Annotated[
+        str, typer.Option(help="Where trials run: local (worker processes) or dask.")
+    ] = "local",
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="Dask scheduler address, e.g. tcp://10.0.0.1:8786 (with --executor dask)."),
+    ] = None,
+    visualize: Annotated[
+        bool, typer.Option(help="Show the run live in Meshcat (Drake backend; runs in one process).")
+    ] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Run a scenario on a backend, store every trial, and print the per-configuration summary."""
+    from undulate import api
+
+    extra = list(overrides or [])
+    if visualize:
+        extra.append(f"backends.{backend}.visualize=true")
+        workers = 1
+    try:
+        api.validate(scenario, extra)
+        out_dir = out or Path("runs") / f"{scenario.stem}-{backend}"
+
+        def on_config_complete(config: Any, rows: Any) -> None:
+            console.print(_summary_table(rows, f"configuration {config.index}: {config.label()}"))
+
+        results = api.run(
+            scenario,
+            backend,
+            overrides=extra,
+            trials=trials,
+            workers=workers,
+            out=out_dir,
+            seed=seed,
+            executor=executor,
+            scheduler=scheduler,
+            progress=progress,
+            on_config_complete=on_config_complete,
+        )
+    except (ScenarioError, registry.UnknownPluginError) as error:
+        _bad_input(str(error))
+    except KeyboardInterrupt:
+        errors.print("[yellow]interrupted:[/] finished trials are kept; run the same command to resume")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    _report_run(results)
+
+
+def _report_run(results: Any) -> None:
+    console.print(_summary_table(results.per_config, f"{results.scenario.name}: summary"))
+    console.print(f"run directory: {results.run_dir}", highlight=False)
+    failed = int((results.per_trial["outcome"] == "failed").sum()) if len(results.per_trial) else 0
+    if failed:
+        reasons = results.per_trial.loc[results.per_trial["outcome"] == "failed", "reason"]
+        errors.print(f"[red]{failed} trial(s) failed[/]; first reason: {reasons.iloc[0]}")
+        raise typer.Exit(EXIT_FAILED_TRIALS)
+
+
+@app.command()
+def resume(
+    run_dir: Annotated[Path, typer.Argument(help="An existing run directory.")],
+    workers: Annotated[int | None, typer.Option(help="Worker processes.", min=1)] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Run the trials a run directory is still missing."""
+    from undulate import api
+
+    try:
+        results = api.resume(run_dir, workers=workers, progress=progress)
+    except (ScenarioError, registry.UnknownPluginError, FileNotFoundError) as error:
+        _bad_input(str(error))
+    except KeyboardInterrupt:
+        errors.print("[yellow]interrupted:[/] finished trials are kept")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    _report_run(results)
+
+
+def main() -> None:
+    """Entry point of the `undulate` console script."""
+    try:
+        app()
+    except BrokenPipeError:  # `undulate validate x.yaml | head`
+        sys.exit(0)
+
+
+if __name__ == "__main__":
+    main()
