@@ -122,6 +122,20 @@ class RecordingSpec(StrictModel):
     channels: list[ChannelName] = Field(default_factory=lambda: list(CHANNELS))
 
 
+class ExecutionSpec(StrictModel):
+    """Where the trials run. Not part of the experiment: a run may be resumed elsewhere.
+
+    Command-line options win over these; for Dask, ``UNDULATE_DASK_SCHEDULER`` wins over
+    `scheduler` (docs/scaling.md).
+    """
+
+    executor: Literal["local", "dask"] | None = Field(
+        None, description="local worker processes or a Dask cluster (default: local)"
+    )
+    workers: int | None = Field(None, ge=1, description="local worker processes (default: cores)")
+    scheduler: str | None = Field(None, description="Dask scheduler address, e.g. tcp://host:8786")
+
+
 class Scenario(StrictModel):
     """A whole experiment: robot, gait, terrain, controller, termination, trials, sweep."""
 
@@ -140,6 +154,7 @@ class Scenario(StrictModel):
     backends: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="per-backend options, validated by each backend"
     )
+    execution: ExecutionSpec = Field(default_factory=ExecutionSpec)
 
     def resolved_dict(self) -> dict[str, Any]:
         """Plain data with every default filled in (what run directories store)."""
