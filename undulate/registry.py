@@ -51,7 +51,12 @@ _BUILTINS: dict[str, dict[str, str]] = {
         "time_limit": "undulate.termination.rules:TimeLimitRule",
     },
     "metrics": {},
-    "log_readers": {},
+    "log_readers": {
+        "joint_csv": "undulate.logs.joint_csv:JointCSVReader",
+        "motive_csv": "undulate.logs.motive:MotiveCSVReader",
+        "rosbag2": "undulate.logs.rosbag:RosbagReader",
+        "trajectory_h5": "undulate.logs.trajectory_file:TrajectoryFileReader",
+    },
 }
 
 # Plugins registered from code at run time (tests, notebooks): kind -> name -> object.
