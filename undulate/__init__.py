@@ -5,6 +5,7 @@ The public API is this short list; everything else may move.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from undulate.api import RunResults, load, run
 from undulate.backends.base import Backend
 from undulate.scenario import Configuration, Scenario, ScenarioError, TrialSpec, load_scenario
 from undulate.trajectory import Outcome, Trajectory
@@ -18,10 +19,13 @@ __all__ = [
     "Backend",
     "Configuration",
     "Outcome",
+    "RunResults",
     "Scenario",
     "ScenarioError",
     "Trajectory",
     "TrialSpec",
     "__version__",
+    "load",
     "load_scenario",
+    "run",
 ]

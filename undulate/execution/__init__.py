@@ -1,0 +1,70 @@
+"""Execution: move shards of trials to workers and their results back; no physics here.
+
+`execute` is the one entry point: local worker processes (default) or a Dask cluster, the same
+shards (`plan_shards`), the same worker function (`run_shard`), the same results.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from undulate.execution.local import ExecutionError, death_reason, run_local
+from undulate.execution.shards import ShardResult, ShardTask, plan_shards, run_shard
+
+#: The environment variable that gives a Dask scheduler address.
+SCHEDULER_ENV = "UNDULATE_DASK_SCHEDULER"
+EXECUTORS = ("local", "dask")
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C (or SIGTERM); every trial finished before it is stored.
+
+    A KeyboardInterrupt, so that code catching Exception does not swallow it.
+    """
+
+    def __init__(self, run_dir: Path, n_stored: int, n_planned: int) -> None:
+        self.run_dir, self.n_stored, self.n_planned = run_dir, n_stored, n_planned
+        super().__init__(
+            f"interrupted: {n_stored} of {n_planned} trials are stored in {run_dir}; "
+            f"`undulate resume {run_dir}` runs the other {n_planned - n_stored}"
+        )
+
+
+def execute(
+    tasks: Iterable[ShardTask],
+    *,
+    executor: str = "local",
+    workers: int = 1,
+    scheduler: str | None = None,
+) -> Iterator[ShardResult]:
+    """Run shards and yield each `ShardResult` as it completes (in completion order).
+
+    `executor` is ``"local"`` (`workers` processes) or ``"dask"`` (the cluster at `scheduler`,
+    else at ``$UNDULATE_DASK_SCHEDULER``, else a LocalCluster of `workers` processes). Closing
+    the iterator stops the work; shards still running are not reported.
+    """
+    if executor == "local":
+        if scheduler:
+            raise ExecutionError("a scheduler address needs the dask executor (--executor dask)")
+        return run_local(tasks, workers)
+    if executor == "dask":
+        from undulate.execution.dask_cluster import run_dask
+
+        return run_dask(tasks, workers, scheduler or os.environ.get(SCHEDULER_ENV) or None)
+    raise ExecutionError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
+
+
+__all__ = [
+    "EXECUTORS",
+    "SCHEDULER_ENV",
+    "ExecutionError",
+    "RunInterrupted",
+    "ShardResult",
+    "ShardTask",
+    "death_reason",
+    "execute",
+    "plan_shards",
+    "run_shard",
+]

@@ -1,0 +1,217 @@
+"""A run's results: its tables, and lazy access to every stored trajectory.
+
+`load_run` (re-exported as `undulate.load`) reads only run.json, the resolved scenario and the
+manifest; trajectories are read from their shard file when asked for, and the tables when
+first used.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import warnings
+from collections import Counter
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
+
+from undulate.scenario import Configuration, Scenario, TrialSpec, configurations
+from undulate.store.format import iter_trajectories
+from undulate.store.run_store import (
+    TABLE_FILES,
+    ShardRecord,
+    iter_config_trajectories,
+    read_run,
+)
+from undulate.trajectory import Outcome, Trajectory
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+def metrics_module() -> ModuleType | None:
+    """`undulate.metrics` if it is installed and has the table functions, else None."""
+    try:
+        module = importlib.import_module("undulate.metrics")
+    except ImportError:
+        return None
+    if not all(hasattr(module, name) for name in ("build_tables", "write_tables")):
+        return None
+    return module
+
+
+def outcome_rows(
+    configurations_: Sequence[Configuration], records: Iterable[ShardRecord], run_seed: int
+) -> list[dict[str, Any]]:
+    """One row per stored trial from the manifest alone: indices, seed, sweep values, outcome."""
+    by_index = {c.index: c for c in configurations_}
+    rows = []
+    for record in records:
+        config = by_index.get(record.config_index)
+        for trial, outcome, reason in zip(
+            record.trials, record.outcomes, record.reasons, strict=True
+        ):
+            row: dict[str, Any] = {
+                "config_index": record.config_index,
+                "trial_index": trial,
+                "seed": TrialSpec(record.config_index, trial, run_seed).seed,
+            }
+            row.update(config.values if config is not None else {})
+            row.update({"outcome": outcome, "reason": reason, "shard": record.file})
+            rows.append(row)
+    rows.sort(key=lambda r: (r["config_index"], r["trial_index"]))
+    return rows
+
+
+def outcome_count_row(config: Configuration, outcomes: Mapping[str, int]) -> dict[str, Any]:
+    """A per-configuration row of outcome counts (the summary when metrics are absent)."""
+    row: dict[str, Any] = {
+        "config_index": config.index,
+        **config.values,
+        "n_trials": int(sum(outcomes.values())),
+    }
+    for outcome in Outcome:
+        row[f"n_{outcome.value}"] = int(outcomes.get(outcome.value, 0))
+    return row
+
+
+class RunResults:
+    """What a run directory holds.
+
+    Attributes:
+        run_dir: the run directory.
+        scenario: the resolved scenario (trials.count: the trials per configuration planned).
+        configurations: one per sweep point, in index order.
+        backend: the backend's registry name.
+        info: run.json (seed, versions, command lines, shard size).
+    """
+
+    def __init__(
+        self,
+        run_dir: Path,
+        info: dict[str, Any],
+        scenario: Scenario,
+        records: list[ShardRecord],
+        tables: dict[str, Any] | None,
+    ) -> None:
+        self.run_dir = run_dir
+        self.info = info
+        self.scenario = scenario
+        self.configurations: list[Configuration] = configurations(scenario)
+        self.backend = str(info["backend"])
+        self._records = records
+        self._tables_mark = tables
+        self._where = {(r.config_index, t): r for r in records for t in r.trials}
+
+    def __repr__(self) -> str:
+        return (
+            f"RunResults({str(self.run_dir)!r}: {self.n_stored} of {self.n_planned} trials, "
+            f"{self.n_failed} failed, backend {self.backend!r})"
+        )
+
+    # -- counts ------------------------------------------------------------------------------
+
+    @property
+    def n_planned(self) -> int:
+        """Trials the run asks for: configurations x trials per configuration."""
+        return len(self.configurations) * self.scenario.trials.count
+
+    @property
+    def n_stored(self) -> int:
+        """Trials stored (failed ones included)."""
+        return len(self._where)
+
+    @property
+    def n_missing(self) -> int:
+        """Trials not stored yet (`undulate resume` runs them)."""
+        return self.n_planned - self.n_stored
+
+    @property
+    def outcome_counts(self) -> Counter[str]:
+        """How many stored trials ended with each outcome."""
+        return Counter(o for r in self._records for o in r.outcomes)
+
+    @property
+    def n_failed(self) -> int:
+        """Stored trials whose outcome is FAILED."""
+        return self.outcome_counts.get(Outcome.FAILED.value, 0)
+
+    @functools.cached_property
+    def outcomes(self) -> pd.DataFrame:
+        """One row per stored trial, from the manifest alone (no trajectory is read).
+
+        Columns: config_index, trial_index, seed, the sweep values, outcome, reason, shard.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(
+            outcome_rows(self.configurations, self._records, int(self.info["seed"]))
+        )
+
+    # -- tables ------------------------------------------------------------------------------
+
+    @property
+    def per_trial(self) -> pd.DataFrame:
+        """The per-trial metrics table (`undulate.metrics`), one row per stored trial."""
+        return self._tables[0]
+
+    @property
+    def per_config(self) -> pd.DataFrame:
+        """The per-configuration metrics table, one row per configuration with stored trials."""
+        return self._tables[1]
+
+    @functools.cached_property
+    def _tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
+        import pandas as pd
+
+        paths = [self.run_dir / name for name in TABLE_FILES]
+        fresh = self._tables_mark is not None and self._tables_mark.get("n_stored") == self.n_stored
+        if fresh and all(p.exists() for p in paths):
+            return pd.read_csv(paths[0]), pd.read_csv(paths[1])
+        metrics = metrics_module()
+        if metrics is not None:
+            per_trial, per_config = metrics.build_tables(self.groups())
+            return per_trial, per_config
+        warnings.warn(
+            "undulate.metrics is not available: the tables hold outcomes only", stacklevel=3
+        )
+        counts: dict[int, Counter[str]] = {}
+        for record in self._records:
+            counts.setdefault(record.config_index, Counter()).update(record.outcomes)
+        rows = [
+            outcome_count_row(c, counts[c.index]) for c in self.configurations if c.index in counts
+        ]
+        return self.outcomes, pd.DataFrame(rows)
+
+    # -- trajectories ------------------------------------------------------------------------
+
+    def trajectory(self, config_index: int, trial_index: int) -> Trajectory:
+        """One stored trajectory, read from its shard file."""
+        record = self._where.get((config_index, trial_index))
+        if record is None:
+            raise KeyError(
+                f"{self.run_dir}: no stored trial {trial_index} of configuration {config_index}"
+            )
+        return next(iter_trajectories(self.run_dir / record.file, [trial_index]))
+
+    def trajectories(self, config_index: int) -> Iterator[Trajectory]:
+        """The stored trajectories of one configuration, in trial order, one shard at a time."""
+        return iter_config_trajectories(self.run_dir, self._records, config_index)
+
+    def groups(self) -> Iterator[tuple[Configuration, Iterator[Trajectory]]]:
+        """(configuration, its trajectories) per configuration with stored trials.
+
+        This is the input of `undulate.metrics.build_tables`.
+        """
+        present = {r.config_index for r in self._records}
+        for config in self.configurations:
+            if config.index in present:
+                yield config, self.trajectories(config.index)
+
+
+def load_run(run_dir: str | Path) -> RunResults:
+    """The results of a run directory (a finished, interrupted or running one)."""
+    run_dir = Path(run_dir)
+    info, scenario, records, tables = read_run(run_dir)
+    return RunResults(run_dir, info, scenario, records, tables)
