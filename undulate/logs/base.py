@@ -152,13 +152,15 @@ def check_increasing(time_s: FloatArray, path: str | Path, where: list[str]) -> 
     """
     if not np.all(np.isfinite(time_s)):
         i = int(np.flatnonzero(~np.isfinite(time_s))[0])
-        raise LogFormatError(path, where[i], f"time stamp {time_s[i]!r} is not a finite number")
+        raise LogFormatError(
+            path, where[i], f"time stamp {float(time_s[i])!r} is not a finite number"
+        )
     bad = np.flatnonzero(~(np.diff(time_s) > 0))
     if bad.size:
         i = int(bad[0]) + 1
         raise LogFormatError(
             path,
             where[i],
-            f"time {time_s[i]!r} s is not after the previous sample's {time_s[i - 1]!r} s "
+            f"time {float(time_s[i])!r} s is not after the previous sample's {float(time_s[i - 1])!r} s "
             f"({where[i - 1]}); expected strictly increasing time stamps",
         )

@@ -261,8 +261,13 @@ class ReplayBackend(Backend):
         notes: list[str] = []
         dropped: list[str] = []
 
+        # Times relative to the earliest raw stamp keep their precision (Unix seconds do not).
+        origin_s = min(float(stream.time_s[0]) for stream in recording.streams)
         shifted = [
-            (stream, stream.time_s + options.time_offsets_s.get(stream.channel, 0.0))  # type: ignore[call-overload]
+            (
+                stream,
+                (stream.time_s - origin_s) + options.time_offsets_s.get(stream.channel, 0.0),  # type: ignore[call-overload]
+            )
             for stream in recording.streams
             if stream.channel in scenario.recording.channels
         ]
@@ -274,7 +279,9 @@ class ReplayBackend(Backend):
                 recording.source, None, "holds none of the channels recording.channels asks for"
             )
 
-        time_abs = self._time_base(shifted, scenario.recording.rate_Hz, recording, notes, dropped)
+        time_abs, time_s_new = self._time_base(
+            shifted, scenario.recording.rate_Hz, recording, notes
+        )
         channels: dict[str, list[tuple[FloatArray, list[str]]]] = {}
         for stream, time_s in shifted:
             max_gap_s = options.max_gap_s or GAP_FACTOR * median_interval_s(time_s)
@@ -301,7 +308,7 @@ class ReplayBackend(Backend):
             )
 
         trajectory = Trajectory(
-            time_s=time_abs - time_abs[0],
+            time_s=time_s_new,
             outcome=Outcome.TIME_LIMIT,
             reason="end of log",
             wavelength_m=self._scale("wavelength_m", recording.wavelength_m, config.wavelength_m),
@@ -310,7 +317,7 @@ class ReplayBackend(Backend):
         )
         trajectory = self._finish(trajectory, config, trial, recording)
         self._fill_shape(trajectory, config)
-        self._describe(trajectory, config, trial, recording, time_abs, notes, dropped)
+        self._describe(trajectory, config, trial, recording, origin_s + time_abs[0], notes, dropped)
         return trajectory
 
     def _time_base(
@@ -319,9 +326,8 @@ class ReplayBackend(Backend):
         rate_Hz: float,
         recording: Recording,
         notes: list[str],
-        dropped: list[str],
-    ) -> FloatArray:
-        """The absolute times (on the logs' clock) the replay samples at."""
+    ) -> tuple[FloatArray, FloatArray]:
+        """The times the replay samples at, on the logs' (shifted) clock, and from 0."""
         options = self._options
         starts = [float(t[0]) for _, t in shifted]
         ends = [float(t[-1]) for _, t in shifted]
@@ -349,13 +355,15 @@ class ReplayBackend(Backend):
             times = primary[1]
             base = times[(times >= start - 1e-12) & (times <= end + 1e-12)]
             notes.insert(0, f"time base: the {primary[0].channel} samples ({base.size})")
+            from_zero = base - base[0] if base.size else base
         else:
             rate = rate_Hz if options.rate_Hz == "recording" else float(options.rate_Hz)
             base = uniform_times(start, end, rate)
             notes.insert(0, f"time base: {base.size} samples at {rate:g} Hz")
+            from_zero = np.arange(base.size) / rate
         if base.size < 2:
             raise LogFormatError(recording.source, None, "fewer than two samples to replay")
-        return base
+        return base, from_zero
 
     def _map_channels(
         self, channels: dict[str, list[tuple[FloatArray, list[str]]]], dropped: list[str]
@@ -463,7 +471,7 @@ class ReplayBackend(Backend):
         config: Configuration,
         trial: TrialSpec,
         recording: Recording,
-        time_abs: FloatArray,
+        log_start_time_s: float,
         notes: list[str],
         dropped: list[str],
     ) -> None:
@@ -486,7 +494,7 @@ class ReplayBackend(Backend):
                 "backend": self.name,
                 "source": f"replay of {recording.source}",
                 "reader": options.reader,
-                "log_start_time_s": float(time_abs[0]),
+                "log_start_time_s": float(log_start_time_s),
                 "time_offsets_s": json.dumps(dict(options.time_offsets_s)),
                 "resampled": "; ".join(notes),
                 "dropped": "; ".join(dropped) or "nothing",
