@@ -310,14 +310,22 @@ def _check_units(
         # command can move in one sample interval: max |d alpha/dt| * interval.
         speed = gait.joint_velocities_rad_s(trajectory.time_s, n_joints, ic.phase_rad)
         tolerance = float(np.max(np.abs(speed), initial=0.0)) * interval_s * 1.01 + 1e-9
-        error = float(np.max(np.abs(trajectory.commanded_angles_rad - command), initial=0.0))
+        # A backend may also scale the command by an envelope r(t) in [0, 1] (a start ramp):
+        # fit r per sample by least squares and require it in range and the rest within the lag.
+        recorded = trajectory.commanded_angles_rad
+        norm = np.sum(command * command, axis=1)
+        envelope = np.sum(recorded * command, axis=1) / np.where(norm > 1e-12, norm, 1.0)
+        envelope = np.where(norm > 1e-12, envelope, 0.0)
+        error = float(np.max(np.abs(recorded - envelope[:, None] * command), initial=0.0))
+        in_range = bool(np.all((envelope > -1e-3) & (envelope < 1 + 1e-3)))
         _require(
-            error <= tolerance,
+            error <= tolerance and in_range,
             "trajectory.units",
             subject,
             f"commanded_angles_rad must be the gait's command at the trial's initial phase "
-            f"(initial_conditions(config, trial.rng())); it differs by up to {error:.4g} rad "
-            f"(allowed {tolerance:.3g} rad: one sample of lag)",
+            f"(initial_conditions(config, trial.rng())), times an amplitude envelope in [0, 1]; "
+            f"it differs by up to {error:.4g} rad (allowed {tolerance:.3g} rad: one sample of "
+            f"lag) with an envelope in [{envelope.min():.3g}, {envelope.max():.3g}]",
         )
     if trajectory.joint_torques_Nm is not None:
         limit = scenario.controller.torque_limit_Nm
@@ -581,21 +589,18 @@ def _check_batch_matches(
 def _check_trials_differ(batch: list[Trajectory], scenario: Scenario, subject: str) -> None:
     if not scenario.trials.randomize_phase:
         return
-    starts = []
-    for record in batch:
-        for name in ("commanded_angles_rad", "joint_angles_rad", "com_m"):
-            value = getattr(record, name)
-            if value is not None and value.shape[0]:
-                starts.append(value[0])
-                break
-    if len(starts) == 2:
-        _require(
-            not np.allclose(starts[0], starts[1]),
-            "backends.trial_randomness",
-            subject,
-            "trials 0 and 1 start identically although the scenario randomizes the initial phase; "
-            "take the start from initial_conditions(config, trial.rng())",
-        )
+    a, b = batch[0], batch[1]
+    n = min(a.n_samples, b.n_samples)
+    shared = [name for name in CHANNELS if name in a.channels and name in b.channels]
+    if n == 0 or not shared:
+        return
+    _require(
+        any(not np.allclose(getattr(a, name)[:n], getattr(b, name)[:n]) for name in shared),
+        "backends.trial_randomness",
+        subject,
+        "trials 0 and 1 gave the same record although the scenario randomizes the initial "
+        "phase; take the start from initial_conditions(config, trial.rng())",
+    )
 
 
 def _check_unsupported(cls: type[Backend], scenario: Scenario, subject: str) -> None:

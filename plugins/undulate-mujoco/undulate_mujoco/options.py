@@ -1,0 +1,57 @@
+"""The scenario's ``backends.mujoco`` section: step, solver, contacts, servo armature, start.
+
+Every default is a measured choice; the plugin's README and docs/plugins.md give the reasons.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from undulate.spec import StrictModel
+
+
+class MuJoCoOptions(StrictModel):
+    """Options of the MuJoCo backend (scenario section ``backends.mujoco``)."""
+
+    time_step_s: float = Field(
+        0.002,
+        gt=0,
+        le=0.01,
+        description="integration step [s]; the recording interval must be a whole number of steps",
+    )
+    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = Field(
+        "implicitfast",
+        description="MuJoCo integrator; implicitfast treats the servos' damping implicitly",
+    )
+    cone: Literal["elliptic", "pyramidal"] = Field(
+        "elliptic", description="friction cone: elliptic is the exact Coulomb cone"
+    )
+    solver_iterations: int = Field(50, ge=1, description="Newton solver iterations per step")
+    solver_tolerance: float = Field(1e-8, gt=0, description="Newton solver tolerance [-]")
+    contact_time_constant_s: float = Field(
+        0.005,
+        gt=0,
+        description="contact stiffness as MuJoCo's solref time constant [s] (at least 2 steps)",
+    )
+    contact_damping_ratio: float = Field(1.0, gt=0, description="contact solref damping ratio [-]")
+    joint_armature_kg_m2: float = Field(
+        2e-4,
+        ge=0,
+        description="reflected rotor inertia added to each joint [kg·m²]; keeps the stiff PD "
+        "servo stable at the step (the XC330's geared rotor reflects about 1e-3)",
+    )
+    start_ramp_cycles: float = Field(
+        1.0,
+        ge=0,
+        description="cycles over which the commanded amplitude ramps in from the straight start",
+    )
+    start_lateral_offset_m: float | None = Field(
+        None,
+        description="y of the straight start beside the boulder row [m]; default: midway between "
+        "the widest boulder and the wall",
+    )
+    check_interval_s: float = Field(
+        0.5, gt=0, description="simulated time between checks of the termination rules [s]"
+    )
