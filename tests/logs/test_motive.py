@@ -11,20 +11,27 @@ from undulate.logs.motive import MotiveCSVReader
 
 # A hand-written export in the layout Motive 2.x writes (format 1.23, millimetres, y up): one
 # rigid body with rotation, position and marker error, one loose marker, a TimeCode column.
-HAND_WRITTEN = """\
-Format Version,1.23,Take Name,snake run 3,Take Notes,,Capture Frame Rate,120.000000,\
-Export Frame Rate,120.000000,Capture Start Time,2024-05-01 10.00.00.000 AM,Total Frames in Take,3,\
-Total Exported Frames,3,Rotation Type,Quaternion,Length Units,Millimeters,Coordinate Space,Global
-
-,Type,,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Rigid Body,Marker,Marker,Marker
-,Name,,head,head,head,head,head,head,head,head,tail:Marker1,tail:Marker1,tail:Marker1
-,ID,,1,1,1,1,1,1,1,1,9F:1,9F:1,9F:1
-,,,Rotation,Rotation,Rotation,Rotation,Position,Position,Position,Mean Marker Error,Position,Position,Position
-Frame,Time (Seconds),TimeCode,X,Y,Z,W,X,Y,Z,,X,Y,Z
-0,0.000000,10:00:00:00,0,0,0,1,100.0,20.0,-5.0,0.1,400.0,20.0,0.0
-1,0.008333,10:00:00:01,0,0,0,1,101.0,20.0,-5.0,0.1,,,
-2,0.016667,10:00:00:02,0,0,0,1,102.0,20.0,-5.0,0.1,402.0,20.0,1.0
-"""
+HAND_WRITTEN = "\n".join(
+    [
+        "Format Version,1.23,Take Name,snake run 3,Take Notes,,Capture Frame Rate,120.000000,"
+        "Export Frame Rate,120.000000,Capture Start Time,2024-05-01 10.00.00.000 AM,"
+        "Total Frames in Take,3,Total Exported Frames,3,Rotation Type,Quaternion,"
+        "Length Units,Millimeters,Coordinate Space,Global",
+        "",
+        ",Type,," + ",".join(["Rigid Body"] * 8 + ["Marker"] * 3),
+        ",Name,," + ",".join(["head"] * 8 + ["tail:Marker1"] * 3),
+        ",ID,," + ",".join(["1"] * 8 + ["9F:1"] * 3),
+        ",,,"
+        + ",".join(["Rotation"] * 4 + ["Position"] * 3 + ["Mean Marker Error"])
+        + ","
+        + ",".join(["Position"] * 3),
+        "Frame,Time (Seconds),TimeCode,X,Y,Z,W,X,Y,Z,,X,Y,Z",
+        "0,0.000000,10:00:00:00,0,0,0,1,100.0,20.0,-5.0,0.1,400.0,20.0,0.0",
+        "1,0.008333,10:00:00:01,0,0,0,1,101.0,20.0,-5.0,0.1,,,",
+        "2,0.016667,10:00:00:02,0,0,0,1,102.0,20.0,-5.0,0.1,402.0,20.0,1.0",
+        "",
+    ]
+)
 
 
 def _read(path):

@@ -158,9 +158,10 @@ def check_increasing(time_s: FloatArray, path: str | Path, where: list[str]) -> 
     bad = np.flatnonzero(~(np.diff(time_s) > 0))
     if bad.size:
         i = int(bad[0]) + 1
+        now, before = float(time_s[i]), float(time_s[i - 1])
         raise LogFormatError(
             path,
             where[i],
-            f"time {float(time_s[i])!r} s is not after the previous sample's {float(time_s[i - 1])!r} s "
+            f"time {now!r} s is not after the previous sample's {before!r} s "
             f"({where[i - 1]}); expected strictly increasing time stamps",
         )

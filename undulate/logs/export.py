@@ -8,7 +8,7 @@ already uses for its logs. Each writer writes what its format can hold, nothing 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -126,7 +126,7 @@ def write_rosbag(
     path = Path(path)
     empty = np.zeros(0)
 
-    def header(t_s: float) -> object:
+    def header(t_s: float) -> Any:
         ns = int(round((start_time_s + t_s) * 1e9))
         return header_type(stamp=stamp_type(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="world")
 

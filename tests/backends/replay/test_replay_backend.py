@@ -1,4 +1,4 @@
-"""The replay backend on small logs the tests write: mapping, units, clocks, gaps, outcomes, errors."""
+"""The replay backend on small logs the tests write: mapping, units, clocks, gaps, outcomes."""
 
 from __future__ import annotations
 
