@@ -59,13 +59,28 @@ def _check_backend_sections(scenario: Scenario, source: str, chosen: type[Backen
         chosen.options_from(None, source)
 
 
+def _read_scenario_file(path: str | Path, overrides: Sequence[str]) -> dict[str, Any]:
+    """A scenario file's data after the overrides, each backend section anchored at its folder."""
+    data = apply_overrides(read_yaml(path), overrides)
+    sections = data.get("backends")
+    if isinstance(sections, dict):
+        for name, section in sections.items():
+            try:
+                backend = get_backend(name)
+            except (registry.UnknownPluginError, BackendError):
+                continue  # reported by _check_backend_sections
+            if isinstance(section, dict):
+                sections[name] = backend.anchor_section(section, Path(path).parent)
+    return data
+
+
 def validate(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
     """Load, override and validate a scenario, including each backend section it has.
 
     Backend sections name installed backends; an unknown name is an error listing the known ones.
     """
     overrides = list(overrides)
-    data = apply_overrides(read_yaml(path), overrides)
+    data = _read_scenario_file(path, overrides)
     scenario = validate_scenario(data, str(path))
     _check_backend_sections(scenario, str(path), None)
     return scenario
@@ -125,9 +140,7 @@ def _scenario_for(
             )
     else:
         source = str(scenario_or_path)
-        scenario = validate_scenario(
-            apply_overrides(read_yaml(scenario_or_path), overrides), source
-        )
+        scenario = validate_scenario(_read_scenario_file(scenario_or_path, overrides), source)
     _check_backend_sections(scenario, source, backend)
     return scenario
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, ClassVar
 
 from pydantic import BaseModel, ValidationError
@@ -52,6 +53,16 @@ class Backend(abc.ABC):
         except ValidationError as error:
             text = format_validation_error(error, source)
             raise ScenarioError(text.replace(f"{source}: ", f"{source}: backends.{cls.name}.")) from None
+
+    @classmethod
+    def anchor_section(cls, section: dict[str, Any], scenario_dir: Path) -> dict[str, Any]:
+        """The section with its paths made independent of the working directory (default: as is).
+
+        Called on the raw ``backends.<name>`` mapping when a scenario is read from a file, before
+        validation and before a run directory stores it; a backend whose options name files
+        (the replay backend's logs) resolves them against `scenario_dir` here.
+        """
+        return section
 
     @classmethod
     def for_configuration(cls, config: Configuration) -> Backend:
