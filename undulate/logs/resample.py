@@ -64,6 +64,10 @@ def interpolate(
 
 
 def uniform_times(start_s: float, end_s: float, rate_Hz: float) -> FloatArray:
-    """start, start + 1/rate, ... up to end (inclusive within a nanosecond) [s]."""
-    count = int(math.floor((end_s - start_s) * rate_Hz + 1e-9)) + 1
-    return start_s + np.arange(max(count, 0)) / rate_Hz
+    """start, start + 1/rate, ... up to end [s].
+
+    A last time that overshoots end by under a millionth of a sample (stamps rounded to the
+    nanosecond) is kept, clipped to end, so a log's final sample is not lost to rounding.
+    """
+    count = int(math.floor((end_s - start_s) * rate_Hz + 1e-6)) + 1
+    return np.minimum(start_s + np.arange(max(count, 0)) / rate_Hz, end_s)

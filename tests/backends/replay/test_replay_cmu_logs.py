@@ -89,7 +89,9 @@ FREQUENCY_RTOL = 0.03
 def test_gait_frequency_agrees_with_the_raw_commanded_signal(gait, joints, expected_Hz):
     trajectory = _replayed(gait)
     assert trajectory.commanded_angles_rad.shape[1] == 16  # from the data, not a default of 9
-    replay_Hz = _fft_peak_Hz(*_steady(trajectory.time_s, trajectory.commanded_angles_rad[:, joints]))
+    replay_Hz = _fft_peak_Hz(
+        *_steady(trajectory.time_s, trajectory.commanded_angles_rad[:, joints])
+    )
     raw_t, raw_commands = _raw("commands", gait)
     raw_Hz = _zero_crossing_frequency_Hz(*_steady(raw_t, raw_commands[:, joints]))
     assert replay_Hz == pytest.approx(raw_Hz, rel=FREQUENCY_RTOL)
@@ -99,7 +101,9 @@ def test_gait_frequency_agrees_with_the_raw_commanded_signal(gait, joints, expec
     # The value the data shows (recorded in docs/replay.md), to catch a silently changed log.
     assert raw_Hz == pytest.approx(expected_Hz, rel=FREQUENCY_RTOL)
     timebase = pytest.importorskip("undulate.metrics.timebase")
-    metric_Hz = timebase.gait_frequency_Hz(trajectory.time_s, trajectory.commanded_angles_rad[:, joints])
+    metric_Hz = timebase.gait_frequency_Hz(
+        trajectory.time_s, trajectory.commanded_angles_rad[:, joints]
+    )
     assert metric_Hz == pytest.approx(raw_Hz, rel=FREQUENCY_RTOL)
 
 
