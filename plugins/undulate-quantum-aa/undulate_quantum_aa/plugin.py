@@ -1,0 +1,115 @@
+"""The metric plugin: the robot's inverse participation ratio, beside the quantum wave's.
+
+The paper compares the robot's localization with the quantum Aubry-André transition (its
+Discussion). The quantity that localizes in the quantum model is the eigenstate's weight over
+lattice sites, measured by the inverse participation ratio. The same number for the robot is the
+IPR of its *occupation*: the fraction p_c of the trial's time its center of mass spends in each
+cell c of the base lattice (cells of a = lambda/2, the paper's base spacing), IPR = sum_c p_c^2.
+A robot that moves ballistically through n cells spreads over them (IPR = 1/n), one trapped in a
+cell stays there (IPR -> 1), just as an extended eigenstate has IPR ~ 1/L and a localized one
+O(1). `figure` draws the two transitions side by side.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from undulate.trajectory import Trajectory
+from undulate_quantum_aa.model import GOLDEN_BETA, reference_curve
+
+#: Per-trial columns this plugin adds (each prefixed ``quantum_aa__`` by the metrics tables).
+COLUMNS = ("occupation_ipr", "cells_visited")
+
+
+class QuantumAAReference:
+    """Metric plugin ``quantum_aa``: the occupation IPR per trial, and the quantum reference."""
+
+    description: ClassVar[str] = (
+        "robot's occupation IPR over base-lattice cells, beside the quantum AA eigenstate IPR"
+    )
+    #: Cell length in body wavelengths: the paper's base spacing a = lambda/2.
+    cell_wavelengths: ClassVar[float] = 0.5
+
+    def __call__(self, trajectory: Trajectory) -> dict[str, float | int]:
+        """``occupation_ipr`` = sum_c p_c^2 and ``cells_visited`` for one trial."""
+        from undulate.metrics.base import MetricUndefined
+
+        trajectory.require("com_m")
+        assert trajectory.com_m is not None
+        x = np.asarray(trajectory.com_m[:, 0], dtype=float)
+        t = trajectory.time_s
+        finite = np.isfinite(x)
+        if finite.sum() < 2:
+            raise MetricUndefined("fewer than two finite center-of-mass samples")
+        # Each sample stands for the time until the next one (the last for the mean interval).
+        dwell_s = np.diff(t, append=t[-1] + np.mean(np.diff(t)))[finite]
+        cell = np.floor(x[finite] / (self.cell_wavelengths * trajectory.wavelength_m)).astype(int)
+        _, index = np.unique(cell, return_inverse=True)
+        p = np.bincount(index, weights=dwell_s) / dwell_s.sum()
+        return {"occupation_ipr": float(np.sum(p**2)), "cells_visited": int(p.size)}
+
+    @staticmethod
+    def reference(
+        v_over_j: Sequence[float] | None = None, n_sites: int = 610, beta: float = GOLDEN_BETA
+    ) -> dict[str, np.ndarray]:
+        """The quantum mean IPR against V/J (see `undulate_quantum_aa.model.reference_curve`)."""
+        values = np.linspace(0.0, 4.0, 33) if v_over_j is None else np.asarray(v_over_j)
+        return reference_curve(values, n_sites=n_sites, beta=beta)
+
+    def figure(
+        self,
+        per_config: Any,
+        parameter: str,
+        out_dir: str | Path,
+        *,
+        n_sites: int = 610,
+        v_over_j: Sequence[float] | None = None,
+        label: str | None = None,
+    ) -> list[Path]:
+        """PNG and SVG of the quantum IPR against V/J beside the robot's against `parameter`.
+
+        `per_config` is a run's per-configuration table (pandas); it needs the column
+        `parameter` and ``quantum_aa__occupation_ipr_mean`` (and ``_std`` for the band);
+        `v_over_j` is the reference's grid (default 0 to 4 in steps of 1/8).
+        """
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        column = "quantum_aa__occupation_ipr"
+        if f"{column}_mean" not in per_config.columns or parameter not in per_config.columns:
+            raise KeyError(f"the table needs the columns {parameter!r} and {column}_mean")
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        fig, (wave, robot) = plt.subplots(1, 2, figsize=(7.0, 2.8), constrained_layout=True)
+        for beta, style, name in ((GOLDEN_BETA, "-", "β = (√5−1)/2"), (0.5, "--", "β = 1/2")):
+            curve = self.reference(v_over_j, n_sites=n_sites, beta=beta)
+            wave.semilogy(curve["v_over_j"], curve["mean_ipr"], style, color="k", label=name)
+        wave.axhline(1.5 / (n_sites + 1), color="0.6", lw=0.8, label="extended, 3/(2(L+1))")
+        wave.axvline(2.0, color="tab:red", lw=0.8, ls=":", label="V/J = 2")
+        wave.set(xlabel="V / J", ylabel="mean eigenstate IPR", title=f"quantum AA, L = {n_sites}")
+        wave.legend(fontsize=7)
+        table = per_config.sort_values(parameter)
+        x = table[parameter].to_numpy(dtype=float)
+        mean = table[f"{column}_mean"].to_numpy(dtype=float)
+        robot.plot(x, mean, "o-", color="tab:blue", label=label or "robot")
+        if f"{column}_std" in table.columns:
+            std = table[f"{column}_std"].to_numpy(dtype=float)
+            robot.fill_between(x, mean - std, mean + std, color="tab:blue", alpha=0.2)
+        robot.set(xlabel=parameter.split(".")[-1], ylabel="occupation IPR", ylim=(0, 1.05))
+        robot.set_title("robot: time per base-lattice cell")
+        robot.legend(fontsize=7)
+        paths = [out / "quantum_aa_ipr.png", out / "quantum_aa_ipr.svg"]
+        for path in paths:
+            fig.savefig(path, dpi=150)
+        plt.close(fig)
+        return paths
+
+
+#: The object the ``undulate.metrics`` entry point ``quantum_aa`` names.
+quantum_aa = QuantumAAReference()
