@@ -54,6 +54,12 @@ def _resolver(registry_kind: str, base: type[PluginSpec], default_kind: str | No
             model = registry.get(registry_kind, kind)
         except registry.UnknownPluginError as error:
             raise PydanticCustomError("plugin_kind", str(error)) from None
+        except Exception as error:  # a plugin that fails to import: name it, do not crash
+            raise PydanticCustomError(
+                "plugin_import",
+                "plugin {kind!r} failed to import: {error}",
+                {"kind": kind, "error": f"{type(error).__name__}: {error}"},
+            ) from None
         if not (isinstance(model, type) and issubclass(model, base)):
             raise PydanticCustomError(
                 "plugin_kind", "plugin {kind!r} is not a {base}", {"kind": kind, "base": base.__name__}
