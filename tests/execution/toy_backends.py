@@ -85,3 +85,23 @@ class BatchToyBackend(ToyBackend):
 
     def run_trials(self, config, trials):
         return [self.run_trial(config, trial) for trial in trials]
+
+
+class WrongIndexBackend(ToyBackend):
+    """Labels its records with another trial's index (a backend bug the executor must catch)."""
+
+    name = "wrong_index"
+
+    def run_trial(self, config, trial):
+        record = super().run_trial(config, trial)
+        record.attrs["trial_index"] = trial.trial_index + 100
+        return record
+
+
+class ShortBackend(ToyBackend):
+    """Returns one record fewer than it was given trials."""
+
+    name = "short"
+
+    def run_trials(self, config, trials):
+        return [self.run_trial(config, trial) for trial in trials][:-1]

@@ -6,10 +6,12 @@ machines running ``dask scheduler`` / ``dask worker``: docs/scaling.md). Without
 stopped at the end. Workers need undulate (and the backend's module) importable. Results
 come back as encoded shard files, so nothing else has to be shared between machines.
 
-A worker that dies running a shard is Dask's to notice: the scheduler retries the task
-elsewhere and, after ``distributed.scheduler.allowed-failures`` deaths, reports it as
-`KilledWorker`; that shard is then split into single trials, and a single trial that still
-kills its workers is recorded FAILED.
+Each Dask task runs its shard in a child process of the Dask worker
+(`undulate.execution.sandbox`): a backend that kills its process (Drake aborting on an
+internal assertion) costs only its own trial, recorded FAILED with the exit status, and the
+Dask worker itself stays up. Should a Dask worker die anyway (out of memory, a lost machine),
+Dask retries its tasks elsewhere; a shard it finally reports as `KilledWorker` is recorded
+FAILED, trial by trial, with that reason.
 """
 
 from __future__ import annotations
@@ -19,15 +21,11 @@ from collections.abc import Iterable, Iterator
 from typing import Any
 
 from undulate.execution.local import ExecutionError
-from undulate.execution.shards import ShardResult, ShardTask, failed_result, one_line, run_shard
-
-#: Worker deaths a shard may cause on a LocalCluster before it counts as the killer (Dask's
-#: default of 3 would rerun a shard that aborts Drake four times before splitting it).
-LOCAL_ALLOWED_FAILURES = 1
+from undulate.execution.sandbox import run_shard_in_sandbox
+from undulate.execution.shards import ShardResult, ShardTask, failed_result, one_line
 
 
 def _client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
-    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -37,14 +35,13 @@ def _client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
             raise ExecutionError(
                 f"cannot reach the Dask scheduler at {scheduler}: {error}"
             ) from None
-    with dask.config.set({"distributed.scheduler.allowed-failures": LOCAL_ALLOWED_FAILURES}):
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        )
+    cluster = LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",  # any free port: several runs may share a machine
+    )
     return Client(cluster), cluster
 
 
@@ -61,28 +58,20 @@ def run_dask(
     client, cluster = _client(scheduler, workers)
     run_id = uuid.uuid4().hex[:8]
     futures: dict[Any, ShardTask] = {}
-
-    def submit(task: ShardTask) -> Any:
-        future = client.submit(run_shard, task, key=f"undulate-{run_id}-{task.key}", pure=False)
-        futures[future] = task
-        return future
-
     try:
-        stream = as_completed([submit(task) for task in tasks])
-        for future in stream:
+        for task in tasks:
+            key = f"undulate-{run_id}-{task.key}"
+            futures[client.submit(run_shard_in_sandbox, task, key=key, pure=False)] = task
+        for future in as_completed(list(futures)):
             task = futures.pop(future)
             try:
-                result = future.result()
+                results = future.result()
             except KilledWorker:
-                if len(task.trials) > 1:
-                    for single in task.split():
-                        stream.add(submit(single))
-                    continue
-                result = failed_result(task, "worker died (Dask reported KilledWorker)")
+                results = [failed_result(task, "worker died (Dask reported KilledWorker)")]
             except Exception as error:  # the task could not run at all (unpicklable, import)
-                result = failed_result(task, one_line(error))
+                results = [failed_result(task, one_line(error))]
             future.release()
-            yield result
+            yield from results
     finally:
         for future in futures:
             future.cancel()

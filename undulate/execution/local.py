@@ -15,15 +15,17 @@ Linux die with the parent (``PR_SET_PDEATHSIG``), so killing a run leaves no orp
 from __future__ import annotations
 
 import collections
+import dataclasses
 import multiprocessing
 import os
+import pickle
 import signal
 import sys
 from collections.abc import Iterable, Iterator
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from undulate.execution.shards import ShardResult, ShardTask, failed_result, run_shard
+from undulate.execution.shards import ShardResult, ShardTask, failed_result, one_line, run_shard
 
 
 class ExecutionError(RuntimeError):
@@ -38,7 +40,14 @@ _STARTUP_DEATHS = 3
 _READY = "ready"
 
 
-def _die_with_parent(parent_pid: int) -> None:
+@dataclasses.dataclass(frozen=True)
+class _Unloadable:
+    """What a worker sends back for a shard it cannot unpickle (its backend is not importable)."""
+
+    reason: str
+
+
+def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGKILL this process when its parent dies (best effort elsewhere)."""
     if sys.platform.startswith("linux"):
         try:
@@ -55,19 +64,23 @@ def _die_with_parent(parent_pid: int) -> None:
 def _worker_main(conn: Connection, parent_pid: int) -> None:
     """A worker: receive shards, run them, send results, until told to stop or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     try:
         conn.send(_READY)
     except (BrokenPipeError, OSError):
         return
     while True:
+        result: ShardResult | _Unloadable
         try:
             task = conn.recv()
         except (EOFError, OSError):
             return
-        if task is None:
-            return
-        result = run_shard(task)
+        except Exception as error:  # the shard arrived but cannot be unpickled here
+            result = _Unloadable(one_line(error))
+        else:
+            if task is None:
+                return
+            result = run_shard(task)
         try:
             conn.send(result)
         except (BrokenPipeError, OSError):
@@ -105,6 +118,11 @@ class _Worker:
         except (BrokenPipeError, OSError):
             self.broken = True  # its sentinel will report the death
             return False
+        except (pickle.PicklingError, TypeError, AttributeError) as error:
+            raise ExecutionError(
+                f"cannot send a shard to a worker process ({one_line(error)}); the backend class "
+                "must be importable by its module path"
+            ) from None
         self.queued.append(task)
         return True
 
@@ -156,11 +174,9 @@ def run_local(tasks: Iterable[ShardTask], workers: int) -> Iterator[ShardResult]
                 except (EOFError, OSError):
                     dead[worker] = None
                     continue
-                if isinstance(result, str):  # the start-up message
-                    worker.ready = True
-                    continue
-                worker.queued.popleft()
-                yield result
+                received = _received(worker, result)
+                if received is not None:
+                    yield received
             for worker in dead:
                 started = worker.ready
                 yield from _bury(worker, pool, pending)
@@ -195,6 +211,18 @@ def _assign(pool: list[_Worker], pending: collections.deque[ShardTask]) -> None:
                 pending.appendleft(task)
 
 
+def _received(worker: _Worker, message: Any) -> ShardResult | None:
+    """The result a worker's message reports (None for its start-up message)."""
+    if isinstance(message, str):
+        worker.ready = True
+        return None
+    task = worker.queued.popleft()
+    if isinstance(message, _Unloadable):
+        return failed_result(task, f"worker cannot load the shard: {message.reason}")
+    result: ShardResult = message
+    return result
+
+
 def _bury(
     worker: _Worker, pool: list[_Worker], pending: collections.deque[ShardTask]
 ) -> list[ShardResult]:
@@ -211,11 +239,9 @@ def _bury(
             message = worker.conn.recv()
         except (EOFError, OSError):
             break
-        if isinstance(message, str):
-            worker.ready = True
-            continue
-        results.append(message)
-        worker.queued.popleft()
+        received = _received(worker, message)
+        if received is not None:
+            results.append(received)
     worker.process.join()
     reason = death_reason(worker.process.exitcode)
     culprit = worker.queued.popleft() if worker.queued and worker.ready else None

@@ -1,0 +1,128 @@
+"""The HDF5 trajectory format: round trip, precision, layout seen by a plain HDF5 reader."""
+
+import h5py
+import numpy as np
+import pytest
+
+from undulate.store import (
+    TrajectoryFileError,
+    encode_trajectories,
+    iter_trajectories,
+    read_index,
+    read_trajectories,
+    write_trajectories,
+)
+from undulate.store.format import failed_trajectory
+from undulate.trajectory import CHANNELS, Outcome, Trajectory
+
+
+def full_trajectory(rng, n=300, n_joints=9, trial_index=0):
+    time_s = np.arange(n) / 500.0
+    return Trajectory(
+        time_s=time_s,
+        outcome=Outcome.EXITED,
+        reason="exit",
+        wavelength_m=0.309,
+        period_s=2.0,
+        com_m=rng.normal(1.0, 0.5, (n, 3)),
+        body_points_m=rng.normal(1.0, 0.5, (n, n_joints + 1, 3)),
+        joint_angles_rad=rng.uniform(-np.pi, np.pi, (n, n_joints)),
+        commanded_angles_rad=rng.uniform(-np.pi, np.pi, (n, n_joints)),
+        joint_torques_Nm=rng.normal(0.0, 5.0, (n, n_joints)),
+        attrs={
+            "trial_index": trial_index,
+            "seed": 2**64 - 7,  # a 64-bit unsigned seed must survive
+            "backend": "toy",
+            "initial_phase_rad": 1.25,
+            "tags": ["a", "b"],
+        },
+    )
+
+
+def test_round_trip_keeps_time_exactly_and_channels_to_float32_precision(tmp_path):
+    rng = np.random.default_rng(0)
+    original = full_trajectory(rng)
+    path = write_trajectories(tmp_path / "t.h5", [original], {"run_seed": 3})
+    (again,) = read_trajectories(path)
+    np.testing.assert_array_equal(again.time_s, original.time_s)  # float64, bit for bit
+    for name in CHANNELS:
+        stored, given = getattr(again, name), getattr(original, name)
+        assert stored.dtype == np.float64 and stored.shape == given.shape
+        # float32 rounding: at most half an ulp, 2**-24 relative (6e-8).
+        np.testing.assert_allclose(stored, given, rtol=2.0**-24, atol=0)
+        assert not np.array_equal(stored, given)  # it really is stored as float32
+    assert again.outcome is Outcome.EXITED and again.reason == "exit"
+    assert (again.wavelength_m, again.period_s) == (0.309, 2.0)
+    assert again.attrs == original.attrs
+
+
+def test_missing_channels_stay_missing_and_failed_records_have_no_samples(tmp_path):
+    rng = np.random.default_rng(1)
+    partial = full_trajectory(rng)
+    partial.joint_torques_Nm = None
+    partial.body_points_m = None
+    failed = failed_trajectory("worker died (killed by signal SIGKILL)", trial_index=1)
+    path = write_trajectories(tmp_path / "t.h5", [partial, failed])
+    first, second = read_trajectories(path)
+    assert first.channels == ("com_m", "joint_angles_rad", "commanded_angles_rad")
+    assert second.n_samples == 0 and second.channels == ()
+    assert second.outcome is Outcome.FAILED
+    assert second.reason == "worker died (killed by signal SIGKILL)"
+
+
+def test_plain_hdf5_reader_sees_units_dtypes_compression_and_metadata(tmp_path):
+    rng = np.random.default_rng(2)
+    path = write_trajectories(
+        tmp_path / "t.h5", [full_trajectory(rng)], {"run_seed": 7, "values": {"h": 0.5}}
+    )
+    with h5py.File(path, "r") as h5:
+        assert h5.attrs["format"] == "undulate-trajectories"
+        assert h5.attrs["format_version"] == 1
+        assert h5.attrs["run_seed"] == 7  # scalars as attributes, for MATLAB and Julia
+        group = h5["trajectories/000000"]
+        assert group.attrs["outcome"] == "exited"
+        assert group.attrs["seed"] == 2**64 - 7
+        assert group["time_s"].dtype == np.float64 and group["time_s"].attrs["units"] == "s"
+        assert group["com_m"].dtype == np.float32 and group["com_m"].attrs["units"] == "m"
+        assert group["joint_torques_Nm"].attrs["units"] == "N*m"
+        assert group["body_points_m"].shape == (300, 10, 3)
+        assert group["com_m"].compression == "gzip" and group["com_m"].fletcher32
+    metadata, index = read_index(path)
+    assert metadata == {"run_seed": 7, "values": {"h": 0.5}}
+    assert [item["outcome"] for item in index] == ["exited"]
+
+
+def test_iter_selects_trials_by_index(tmp_path):
+    rng = np.random.default_rng(3)
+    records = [full_trajectory(rng, n=20, trial_index=i) for i in range(4)]
+    path = write_trajectories(tmp_path / "t.h5", records)
+    chosen = list(iter_trajectories(path, [3, 1]))
+    assert [t.attrs["trial_index"] for t in chosen] == [1, 3]
+
+
+def test_bytes_are_a_complete_file(tmp_path):
+    rng = np.random.default_rng(4)
+    payload = encode_trajectories([full_trajectory(rng, n=50)])
+    path = tmp_path / "from_bytes.h5"
+    path.write_bytes(payload)
+    assert read_trajectories(path)[0].n_samples == 50
+
+
+def test_a_failed_write_leaves_neither_the_final_name_nor_a_temporary(tmp_path):
+    rng = np.random.default_rng(5)
+    with pytest.raises(TypeError, match="not a Trajectory"):
+        write_trajectories(tmp_path / "t.h5", [full_trajectory(rng), "not a record"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_foreign_files_are_refused(tmp_path):
+    path = tmp_path / "other.h5"
+    with h5py.File(path, "w") as h5:
+        h5.attrs["format"] = "something else"
+    with pytest.raises(TrajectoryFileError, match="not an undulate trajectory file"):
+        read_trajectories(path)
+    with h5py.File(path, "w") as h5:
+        h5.attrs["format"] = "undulate-trajectories"
+        h5.attrs["format_version"] = 99
+    with pytest.raises(TrajectoryFileError, match="version 99"):
+        read_trajectories(path)

@@ -1,0 +1,270 @@
+"""The Python API's run, resume and load: what is stored, reported, refused and resumed."""
+
+import json
+import types
+
+import pandas as pd
+import pytest
+from execution.helpers import assert_same_trajectory
+from execution.toy_backends import ToyBackend
+
+import undulate
+from undulate import api
+from undulate.execution import RunInterrupted
+from undulate.scenario import ScenarioError, validate_scenario
+from undulate.store import RunDirectoryMismatch
+from undulate.store import results as store_results
+
+SWEEP = {"axes": [{"parameter": "terrain.perturbing_top_height_d", "values": [0.0, 0.9]}]}
+
+
+def scenario(count=3, **toy):
+    return validate_scenario(
+        {
+            "name": "api_test",
+            "trials": {"count": count, "seed": 21},
+            "sweep": SWEEP,
+            "backends": {"toy": {"n_samples": 10, **toy}},
+        },
+        "test",
+    )
+
+
+def all_records(results):
+    return {
+        (c.index, t.attrs["trial_index"]): t
+        for c in results.configurations
+        for t in results.trajectories(c.index)
+    }
+
+
+def assert_same_runs(a, b):
+    ra, rb = all_records(a), all_records(b)
+    assert sorted(ra) == sorted(rb)
+    for key in ra:
+        assert_same_trajectory(ra[key], rb[key])
+
+
+class FakeMetrics:
+    """Stands in for undulate.metrics: records what the run hands it, writes small tables."""
+
+    def __init__(self):
+        self.calls = []
+
+    def build_tables(self, groups):
+        rows, config_rows = [], []
+        seen = []
+        for config, trajectories in groups:
+            indices = [t.attrs["trial_index"] for t in trajectories]
+            seen.append((config.index, indices))
+            rows += [{"config_index": config.index, "trial_index": i} for i in indices]
+            config_rows.append({"config_index": config.index, "n": len(indices)})
+        self.calls.append(seen)
+        return pd.DataFrame(rows), pd.DataFrame(config_rows)
+
+    def write_tables(self, per_trial, per_config, run_dir):
+        per_trial.to_csv(run_dir / "per_trial.csv", index=False)
+        per_config.to_csv(run_dir / "per_config.csv", index=False)
+
+
+@pytest.fixture
+def fake_metrics(monkeypatch):
+    fake = FakeMetrics()
+    monkeypatch.setattr(store_results, "metrics_module", lambda: fake)
+    return fake
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted run on one worker, the result every other way of running must give."""
+    out = tmp_path_factory.mktemp("reference") / "run"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(store_results, "metrics_module", FakeMetrics)
+        return api.run(scenario(), ToyBackend, out=out, workers=1, shard_size=2, progress=False)
+
+
+def test_run_stores_every_trial_reports_each_configuration_and_writes_the_tables(
+    tmp_path, fake_metrics
+):
+    reported = []
+    results = api.run(
+        scenario(),
+        ToyBackend,
+        out=tmp_path / "run",
+        workers=2,
+        shard_size=2,
+        progress=False,
+        on_config_complete=lambda config, rows: reported.append((config.index, rows)),
+    )
+    assert (results.n_planned, results.n_stored, results.n_failed) == (6, 6, 0)
+    assert sorted(index for index, _ in reported) == [0, 1]
+    for index, rows in reported:  # each configuration's own table, all its trials in order
+        assert rows.to_dict("records") == [{"config_index": index, "n": 3}]
+    assert fake_metrics.calls[-1] == [(0, [0, 1, 2]), (1, [0, 1, 2])]
+    assert list(results.per_config["n"]) == [3, 3]  # read back from per_config.csv
+    assert len(results.per_trial) == 6
+    invocation = json.loads((tmp_path / "run" / "run.json").read_text())["invocations"][-1]
+    assert (invocation["executor"], invocation["workers"]) == ("local", 2)
+    assert undulate.load is api.load
+    assert_same_runs(undulate.load(tmp_path / "run"), results)
+
+
+def test_without_the_metrics_package_the_run_warns_and_load_gives_outcome_tables(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setattr(store_results, "metrics_module", lambda: None)
+    with pytest.warns(UserWarning, match="per_trial.csv and per_config.csv were not written"):
+        api.run(scenario(count=2), ToyBackend, out=tmp_path / "run", workers=1, progress=False)
+    assert not (tmp_path / "run" / "per_trial.csv").exists()
+    with pytest.warns(UserWarning, match="tables hold outcomes only"):
+        results = api.load(tmp_path / "run")
+        per_trial, per_config = results.per_trial, results.per_config
+    assert list(per_trial.columns[:3]) == ["config_index", "trial_index", "seed"]
+    assert {"outcome", "reason"} <= set(per_trial.columns)
+    assert list(per_config["n_trials"]) == [2, 2]
+
+
+def test_the_same_trials_with_one_and_two_workers(tmp_path, reference, fake_metrics):
+    two = api.run(
+        scenario(), ToyBackend, out=tmp_path / "two", workers=2, shard_size=2, progress=False
+    )
+    assert_same_runs(two, reference)
+
+
+def test_an_interrupted_run_keeps_its_finished_trials_and_resume_runs_only_the_rest(
+    tmp_path, reference, fake_metrics
+):
+    def stop(config, rows):
+        raise KeyboardInterrupt  # as Ctrl-C would, once the first configuration is stored
+
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted) as caught:
+        api.run(
+            scenario(),
+            ToyBackend,
+            out=out,
+            workers=1,
+            shard_size=2,
+            progress=False,
+            on_config_complete=stop,
+        )
+    assert isinstance(caught.value, KeyboardInterrupt)
+    assert "undulate resume" in str(caught.value) and str(out) in str(caught.value)
+    partial = api.load(out)
+    assert partial.n_stored == caught.value.n_stored and 3 <= partial.n_stored < 6
+    assert partial.n_failed == 0  # stopping workers is not a failure of their trials
+    stored_before = {p.relative_to(out) for p in out.rglob("*.h5")}
+    resumed = api.resume(out, workers=1, progress=False)
+    assert resumed.n_stored == 6 and resumed.n_failed == 0
+    assert stored_before < {p.relative_to(out) for p in out.rglob("*.h5")}
+    assert_same_runs(resumed, reference)
+    info = json.loads((out / "run.json").read_text())
+    assert len(info["invocations"]) == 2
+
+
+def test_a_larger_trial_count_extends_a_run_with_the_same_trials(tmp_path, fake_metrics):
+    out = tmp_path / "run"
+    api.run(scenario(), ToyBackend, out=out, trials=2, workers=1, shard_size=2, progress=False)
+    extended = api.run(
+        scenario(), ToyBackend, out=out, trials=5, workers=1, shard_size=2, progress=False
+    )
+    straight = api.run(
+        scenario(),
+        ToyBackend,
+        out=tmp_path / "straight",
+        trials=5,
+        workers=1,
+        shard_size=2,
+        progress=False,
+    )
+    assert extended.n_stored == 10
+    assert_same_runs(extended, straight)
+    assert sorted(p.name for p in (out / "shards" / "c0000").iterdir()) == [
+        "t000000.h5",
+        "t000002.h5",
+        "t000004.h5",
+    ]
+
+
+def test_a_changed_scenario_is_refused_and_the_run_directory_left_alone(tmp_path, fake_metrics):
+    out = tmp_path / "run"
+    api.run(scenario(count=2), ToyBackend, out=out, workers=1, progress=False)
+    manifest = (out / "manifest.json").read_bytes()
+    with pytest.raises(RunDirectoryMismatch, match=r"terrain\.beta: stored 0\.618"):
+        api.run(
+            scenario(count=2), ToyBackend, out=out, overrides=["terrain.beta=1/2"], progress=False
+        )
+    with pytest.raises(RunDirectoryMismatch, match="backends.toy.n_samples: stored 10, given 11"):
+        api.run(scenario(count=2, n_samples=11), ToyBackend, out=out, progress=False)
+    assert (out / "manifest.json").read_bytes() == manifest
+
+
+def test_bad_input_is_a_scenario_error_and_writes_nothing(tmp_path):
+    out = tmp_path / "run"
+    cases = [
+        (["backends.warp={}"], {}, "backends.warp: unknown backend 'warp'"),
+        (["backends.toy.colour=1"], {}, "backends.toy.colour"),
+        (["trials.count=zero"], {}, "trials.count"),
+        ([], {"executor": "slurm"}, "executor 'slurm'"),
+        ([], {"scheduler": "tcp://127.0.0.1:8786"}, "add --executor dask"),
+    ]
+    for overrides, options, fragment in cases:
+        with pytest.raises(ScenarioError, match=fragment.replace(".", r"\.")):
+            api.run(scenario(), ToyBackend, out=out, overrides=overrides, progress=False, **options)
+    assert not out.exists()
+    with pytest.raises(FileNotFoundError, match="not an undulate run directory"):
+        api.resume(tmp_path)
+
+
+def test_failed_trials_are_stored_counted_and_the_others_finish(tmp_path, reference, fake_metrics):
+    results = api.run(
+        scenario(die_on=[(1, 1)]),
+        ToyBackend,
+        out=tmp_path / "run",
+        workers=2,
+        shard_size=2,
+        progress=False,
+    )
+    assert (results.n_stored, results.n_failed) == (6, 1)
+    failed = results.outcomes[results.outcomes["outcome"] == "failed"]
+    assert failed[["config_index", "trial_index", "reason"]].values.tolist() == [
+        [1, 1, "worker died (killed by signal SIGKILL)"]
+    ]
+    expected = all_records(reference)
+    for key, record in all_records(results).items():
+        if key != (1, 1):
+            assert record.attrs == expected[key].attrs
+
+
+def test_the_scenario_execution_section_and_the_environment_choose_the_executor(
+    tmp_path, monkeypatch
+):
+    base = scenario().resolved_dict()
+    base["execution"] = {"workers": 3, "executor": "dask", "scheduler": "tcp://scenario:1"}
+    chosen = validate_scenario(base, "test")
+    assert api._execution(chosen, None, None, None) == {
+        "executor": "dask",
+        "workers": 3,
+        "scheduler": "tcp://scenario:1",
+    }
+    monkeypatch.setenv("UNDULATE_DASK_SCHEDULER", "tcp://environment:2")
+    assert api._execution(chosen, None, None, None)["scheduler"] == "tcp://environment:2"
+    assert api._execution(chosen, None, 1, "tcp://argument:3") == {
+        "executor": "dask",
+        "workers": 1,
+        "scheduler": "tcp://argument:3",
+    }
+    assert api._execution(chosen, "local", None, None)["scheduler"] is None
+
+
+def test_the_progress_display_prints_a_line_per_configuration(tmp_path, fake_metrics, capsys):
+    api.run(scenario(count=2), ToyBackend, out=tmp_path / "run", workers=1, progress=True)
+    err = capsys.readouterr().err
+    assert "configuration 0 (terrain.perturbing_top_height_d=0.0): " in err
+    assert "configuration 1 (terrain.perturbing_top_height_d=0.9): " in err
+
+
+def test_backend_is_given_by_registry_name_or_class():
+    with pytest.raises(TypeError, match="registry name or a Backend subclass"):
+        api.resolve_backend(types.SimpleNamespace)
+    assert api.resolve_backend(ToyBackend) is ToyBackend
