@@ -50,7 +50,10 @@ _BUILTINS: dict[str, dict[str, str]] = {
         "overload": "undulate.termination.rules:OverloadRule",
         "time_limit": "undulate.termination.rules:TimeLimitRule",
     },
-    "metrics": {},
+    "metrics": {
+        "body_excursion": "undulate.metrics.plugins:body_excursion",
+        "torque_load": "undulate.metrics.plugins:torque_load",
+    },
     "log_readers": {
         "joint_csv": "undulate.logs.joint_csv:JointCSVReader",
         "motive_csv": "undulate.logs.motive:MotiveCSVReader",

@@ -1,0 +1,136 @@
+"""MSD exponent and the stretched-exponential fit of the distribution of D."""
+
+import math
+
+import numpy as np
+import pytest
+
+from metrics.helpers import PERIOD_S, times, trajectory
+from undulate.metrics import MetricUndefined, msd_curve, travel_distance_fit
+from undulate.trajectory import Outcome
+
+
+def ensemble(signals, outcomes=None, periods=10.0):
+    t = times(periods)
+    outcomes = outcomes or [Outcome.TIME_LIMIT] * len(signals)
+    return [
+        trajectory(t, s(t / PERIOD_S), outcome=o) for s, o in zip(signals, outcomes, strict=True)
+    ]
+
+
+def test_ballistic_ensemble_has_exponent_two():
+    speeds = [0.6, 0.8, 1.0, 1.3]
+    curve = msd_curve(ensemble([lambda p, v=v: v * p for v in speeds]))
+    fit = curve.fit()
+    # X = v t exactly: <X²> = <v²> t², so b = 2 and a = <v²> to round-off
+    assert fit.exponent == pytest.approx(2.0, abs=1e-9)
+    assert fit.prefactor_lambda2 == pytest.approx(np.mean(np.square(speeds)), rel=1e-9)
+    assert (fit.start_periods, fit.end_periods) == (1.0, 10.0)
+    np.testing.assert_allclose(curve.ballistic_reference_lambda2, curve.t_periods**2)
+
+
+def bounded(phase, settle=0.2):
+    """Runs to X = 2 within a fraction of a period, then sways by 0.2 there forever."""
+    return lambda p: (
+        2 * (1 - np.exp(-p / settle)) + 0.2 * (np.sin(2 * np.pi * p + phase) - np.sin(phase))
+    )
+
+
+def test_bounded_oscillation_has_exponent_going_to_zero():
+    phases = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    short = msd_curve(ensemble([bounded(ph) for ph in phases])).fit().exponent
+    long = msd_curve(ensemble([bounded(ph) for ph in phases], periods=100)).fit().exponent
+    # <X²> is bounded (between 2.8² and 3.2²... within 4 +- 0.8): its log-log slope over [1, T]
+    # is at most log(1.5)/log(T)
+    assert abs(short) <= math.log(1.5) / math.log(10)
+    assert abs(long) <= math.log(1.5) / math.log(100)
+    assert abs(long) < 0.1
+
+
+def test_terminated_trials_stay_where_they_localized_and_exited_ones_leave():
+    signals = [lambda p: p, lambda p: p, lambda p: p, lambda p: p]
+    outcomes = [Outcome.TIME_LIMIT, Outcome.TERMINATED, Outcome.EXITED, Outcome.FAILED]
+    t_full, t_short = times(10), times(3)
+    trials = [
+        trajectory(t_full, t_full / PERIOD_S, outcome=outcomes[0]),
+        trajectory(t_short, t_short / PERIOD_S, outcome=outcomes[1]),
+        trajectory(t_short, t_short / PERIOD_S, outcome=outcomes[2]),
+        trajectory(t_short, t_short / PERIOD_S, outcome=outcomes[3]),
+    ]
+    assert len(signals) == len(trials)
+    curve = msd_curve(trials)
+    assert curve.n_ensemble == 3  # the failed trial is left out
+    at = {p: int(np.flatnonzero(np.isclose(curve.t_periods, p))[0]) for p in (2.0, 6.0)}
+    assert curve.n_trials[at[2.0]] == 3 and curve.n_trials[at[6.0]] == 2  # the exited one left
+    assert curve.msd_lambda2[at[2.0]] == pytest.approx(4.0)
+    assert curve.msd_lambda2[at[6.0]] == pytest.approx((6.0**2 + 3.0**2) / 2)  # held at X = 3
+
+
+def test_fit_window_ends_when_half_the_ensemble_has_exited():
+    t_full, t_short = times(10), times(4)
+    trials = [trajectory(t_full, t_full / PERIOD_S)] + [
+        trajectory(t_short, t_short / PERIOD_S, outcome=Outcome.EXITED) for _ in range(3)
+    ]
+    fit = msd_curve(trials).fit()
+    assert fit.end_periods == pytest.approx(4.0)
+    with pytest.raises(MetricUndefined, match="factor of 2"):
+        msd_curve(trials).fit(start_periods=3.0)
+
+
+def test_empty_or_motionless_ensembles_are_undefined():
+    with pytest.raises(MetricUndefined, match="empty"):
+        msd_curve([])
+    still = msd_curve(ensemble([lambda p: 0 * p, lambda p: 0 * p]))
+    with pytest.raises(MetricUndefined, match="no trial moved"):
+        still.fit()
+
+
+def one_sided(rng, alpha, n, d0=0.3, scale=1.5):
+    """Samples of p(D) ~ exp(-((D - D0)/s)^alpha), D >= D0: ((D-D0)/s)^alpha is Gamma(1/alpha)."""
+    return d0 + scale * rng.gamma(1 / alpha, size=n) ** (1 / alpha)
+
+
+def two_sided(rng, alpha, n, d0=5.0, scale=1.0):
+    """Samples of p(D) ~ exp(-|(D - D0)/s|^alpha): a random sign on the one-sided ones."""
+    return d0 + scale * rng.choice([-1.0, 1.0], size=n) * rng.gamma(1 / alpha, size=n) ** (
+        1 / alpha
+    )
+
+
+@pytest.mark.parametrize(
+    ("sampler", "alpha"), [(two_sided, 2.0), (two_sided, 1.3), (one_sided, 1.0), (one_sided, 1.5)]
+)
+def test_stretched_exponential_alpha_is_recovered_within_its_interval(sampler, alpha):
+    rng = np.random.default_rng(11)
+    fit = travel_distance_fit(sampler(rng, alpha, 2000), confidence=0.95)
+    assert fit.alpha_low <= alpha <= fit.alpha_high
+    assert fit.alpha_high - fit.alpha_low < 0.4 * alpha  # 2000 samples pin it down
+    assert fit.alpha_low < fit.alpha < fit.alpha_high
+
+
+def test_sixty_percent_interval_covers_the_true_alpha_about_sixty_percent_of_the_time():
+    rng = np.random.default_rng(12)
+    replicates = 40
+    covered = sum(
+        fit.alpha_low <= 1.5 <= fit.alpha_high
+        for fit in (travel_distance_fit(two_sided(rng, 1.5, 200)) for _ in range(replicates))
+    )
+    # binomial(40, 0.6): mean 24, standard deviation 3.1; [14, 34] is +-3.2 standard deviations
+    assert 14 <= covered <= 34
+
+
+def test_the_fitted_density_is_normalized_and_shapes_order_as_in_the_transition():
+    rng = np.random.default_rng(13)
+    gaussian = travel_distance_fit(two_sided(rng, 2.0, 1000))
+    exponential = travel_distance_fit(one_sided(rng, 1.0, 1000))
+    assert gaussian.alpha > 1.6 > 1.2 > exponential.alpha  # alpha falls from 2 toward 1
+    grid = np.linspace(exponential.lower_lambda, exponential.lower_lambda + 40, 200001)
+    assert np.trapezoid(exponential.pdf(grid), grid) == pytest.approx(1.0, abs=1e-3)
+    assert exponential.pdf(np.array([exponential.lower_lambda - 0.1]))[0] == 0.0
+
+
+def test_distance_fit_needs_enough_distinct_samples():
+    with pytest.raises(MetricUndefined, match="needs 10"):
+        travel_distance_fit([1.0, 2.0, np.nan])
+    with pytest.raises(MetricUndefined, match="same"):
+        travel_distance_fit(np.full(50, 3.0))

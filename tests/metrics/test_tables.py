@@ -1,0 +1,205 @@
+"""The per-trial and per-configuration tables, their CSV files, and the metric plugin contract."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from metrics.helpers import PERIOD_S, times, trajectory
+from undulate import registry
+from undulate.metrics import (
+    CONFIG_COLUMNS,
+    SUMMARY_COLUMNS,
+    TRIAL_COLUMNS,
+    MetricUndefined,
+    build_tables,
+    configuration_metrics,
+    protocol_duration_s,
+    read_tables,
+    summary_table,
+    trial_metrics,
+    write_tables,
+)
+from undulate.scenario import configurations, validate_scenario
+from undulate.trajectory import Outcome
+
+SWEEP = "terrain.perturbing_top_height_d"
+
+
+@pytest.fixture(scope="module")
+def configs():
+    scenario = validate_scenario(
+        {
+            "gait": {"kind": "serpenoid", "frequency_Hz": 1 / PERIOD_S, "cycles": 10},
+            "sweep": {"axes": [{"parameter": SWEEP, "values": [0.0, 0.65]}]},
+        },
+        "test",
+    )
+    return configurations(scenario)
+
+
+def full_trial(index, speed=1.0, outcome=Outcome.TIME_LIMIT, periods=10.0, **kw):
+    t = times(periods)
+    sway = 0.05 * np.sin(4 * np.pi * t / PERIOD_S)
+    torque = np.sin(2 * np.pi * t / PERIOD_S) + 0.2 * np.sin(6 * np.pi * t / PERIOD_S)
+    record = trajectory(
+        t, speed * t / PERIOD_S + sway, outcome=outcome, torque_head_Nm=torque, angles=True, **kw
+    )
+    record.attrs.update(trial_index=index, seed=1000 + index, backend="test")
+    return record
+
+
+def test_build_tables_has_the_documented_columns_and_values(configs):
+    groups = [
+        (configs[0], (full_trial(i, speed=0.9 + 0.05 * i) for i in range(4))),
+        (
+            configs[1],
+            [full_trial(0, periods=3.0, outcome=Outcome.TERMINATED), full_trial(1, speed=0.2)],
+        ),
+    ]
+    per_trial, per_config = build_tables(groups, plugins={})
+    assert list(per_trial.columns) == ["config_index", "trial_index", SWEEP, *TRIAL_COLUMNS]
+    assert list(per_config.columns) == ["config_index", SWEEP, *CONFIG_COLUMNS]
+    assert per_trial[SWEEP].tolist() == [0.0] * 4 + [0.65] * 2
+    first = per_config.iloc[0]
+    assert first["n_trials"] == 4 and first["termination_probability"] == 0.0
+    assert first["D_per_period_mean_lambda"] == pytest.approx(np.mean([0.9, 0.95, 1.0, 1.05]))
+    assert first["D_per_period_std_lambda"] == pytest.approx(np.std([0.9, 0.95, 1.0, 1.05], ddof=1))
+    assert first["msd_exponent"] == pytest.approx(2.0, abs=0.02)  # ballistic with a small sway
+    # head torque a fundamental plus a third harmonic of 0.2: (1 + 0.04) / 1
+    assert first["P_broad_over_P0_mean"] == pytest.approx(1.04, rel=1e-9)
+    assert math.isnan(first["alpha"]) and "alpha: 4 finite travel distances" in first["undefined"]
+    second = per_config.iloc[1]
+    assert second["termination_probability"] == 0.5
+    # the terminated trial traveled 3 wavelengths and stays there for the 10-period protocol
+    stopped = per_trial[(per_trial.config_index == 1) & (per_trial.trial_index == 0)].iloc[0]
+    assert stopped["D_per_period_lambda"] == pytest.approx(0.3, abs=1e-3)
+    assert stopped["tracking_lag_s"] == pytest.approx(0.04, abs=1e-3)
+    assert stopped["gait_frequency_Hz"] == pytest.approx(0.5, rel=3e-3)
+    assert stopped["undefined"] == ""
+
+
+def test_tables_round_trip_through_csv(configs, tmp_path):
+    per_trial, per_config = build_tables(
+        [(configs[0], [full_trial(i) for i in range(3)]), (configs[1], [])], plugins={}
+    )
+    paths = write_tables(per_trial, per_config, tmp_path)
+    assert [p.name for p in paths] == ["per_trial.csv", "per_config.csv"]
+    back_trial, back_config = read_tables(tmp_path)
+    pd.testing.assert_frame_equal(back_trial, per_trial, check_dtype=False)
+    pd.testing.assert_frame_equal(back_config, per_config, check_dtype=False)
+    plain = pd.read_csv(tmp_path / "per_config.csv")  # what any pandas user does
+    assert plain.loc[1, "n_trials"] == 0 and math.isnan(plain.loc[1, "msd_exponent"])
+    header = (tmp_path / "per_trial.csv").read_text().splitlines()[0]
+    assert header.startswith(f"config_index,trial_index,{SWEEP},seed")  # one plain header line
+
+
+def test_an_empty_ensemble_gives_a_clear_row(configs):
+    _, per_config = build_tables([(configs[0], [])], plugins={})
+    row = per_config.iloc[0]
+    assert row["n_trials"] == 0 and row["undefined"] == "all: no trials"
+    assert math.isnan(row["D_per_period_mean_lambda"]) and math.isnan(
+        row["termination_probability"]
+    )
+    per_trial, per_config = build_tables([], plugins={})
+    assert per_trial.empty and list(per_config.columns) == ["config_index", *CONFIG_COLUMNS]
+    assert configuration_metrics([], pd.DataFrame())["undefined"] == "all: no trials"
+
+
+def test_missing_channels_make_their_metrics_nan_with_reasons():
+    t = times(10)
+    joints_only = trajectory(
+        t, angles=True, period_s=math.nan, wavelength_m=math.nan
+    )  # a servo log
+    row = trial_metrics(joints_only, plugins={})
+    assert row["period_source"] == "joint_angles"
+    assert row["tracking_rms_error_rad"] > 0 and row["gait_frequency_Hz"] == pytest.approx(
+        0.5, rel=3e-3
+    )
+    for column in ("D_m", "D_lambda", "D_per_period_lambda", "n_trap_episodes", "P_broad_over_P0"):
+        assert math.isnan(row[column]), column
+    assert "travel: this trajectory has no com_m channel" in row["undefined"]
+    assert "torque_spectrum: this trajectory has no joint_torques_Nm channel" in row["undefined"]
+
+
+def test_an_empty_record_and_all_failed_ensemble(configs):
+    failed = trajectory(np.array([0.0]), outcome=Outcome.FAILED)
+    row = trial_metrics(failed, plugins={})
+    assert row["outcome"] == "failed" and row["undefined"] == "all: the record has 1 sample(s)"
+    _, per_config = build_tables([(configs[0], [failed])], plugins={})
+    assert per_config.iloc[0]["n_failed"] == 1
+    assert "every trial failed" in per_config.iloc[0]["undefined"]
+
+
+def test_trajectory_of_another_configuration_is_refused(configs):
+    record = full_trial(0)
+    record.attrs["config_index"] = 1
+    with pytest.raises(ValueError, match="grouped under configuration 0"):
+        build_tables([(configs[0], [record])], plugins={})
+
+
+def test_summary_table_is_sweep_then_summary_columns(configs):
+    _, per_config = build_tables([(configs[0], [full_trial(0)])], plugins={})
+    assert list(summary_table(per_config).columns) == ["config_index", SWEEP, *SUMMARY_COLUMNS]
+
+
+def test_protocol_duration_is_the_shortest_time_limit(configs):
+    assert protocol_duration_s(configs[0]) == pytest.approx(10 * PERIOD_S)
+    scenario = validate_scenario(
+        {"termination": [{"kind": "time_limit", "cycles": 4}, {"kind": "exit"}]}, "test"
+    )
+    config = configurations(scenario)[0]
+    assert protocol_duration_s(config) == pytest.approx(4 * config.period_s)
+
+
+class PeakHeight:
+    """A plugin with its own configuration summary."""
+
+    def __call__(self, trajectory):
+        trajectory.require("com_m")
+        return {"x_end_m": float(trajectory.com_m[-1, 0]), "label": "ok"}
+
+    def per_configuration(self, trial_rows):
+        return {"x_end_max_m": float(trial_rows["peak__x_end_m"].max())}
+
+
+def test_plugin_columns_and_failures(configs):
+    def broken(trajectory):
+        raise RuntimeError("boom")
+
+    def no_torque(trajectory):
+        raise MetricUndefined("not today")
+
+    plugins = {
+        "peak": PeakHeight(),
+        "broken": broken,
+        "lazy": no_torque,
+        "mean": lambda tr: {"one": 1},
+    }
+    with pytest.warns(UserWarning, match="metric plugin 'broken' failed"):
+        per_trial, per_config = build_tables(
+            [(configs[0], [full_trial(0), full_trial(1)])], plugins=plugins
+        )
+    assert per_trial["peak__label"].tolist() == ["ok", "ok"]
+    assert "plugin broken: failed: RuntimeError: boom" in per_trial.loc[0, "undefined"]
+    assert "plugin lazy: not today" in per_trial.loc[0, "undefined"]
+    assert per_config.loc[0, "peak__x_end_max_m"] == pytest.approx(per_trial["peak__x_end_m"].max())
+    assert per_config.loc[0, "mean__one_mean"] == 1 and per_config.loc[0, "mean__one_std"] == 0
+    with pytest.warns(UserWarning, match="'bad' failed"):
+        row = trial_metrics(full_trial(0), plugins={"bad": lambda tr: {"x": [1, 2]}})
+    assert (
+        "plugin bad: failed: TypeError: a metric value must be a number or a string"
+        in row["undefined"]
+    )
+
+
+def test_registered_plugins_run_by_default(configs):
+    registry.register("metrics", "end_x", lambda tr: {"m": float(tr.com_m[-1, 0])})
+    try:
+        row = trial_metrics(full_trial(0))
+    finally:
+        registry.unregister("metrics", "end_x")
+    assert "end_x__m" in row
+    assert row["torque_load__peak_joint"] == 1  # built-in plugins: the head carries the torque
+    assert "plugin body_excursion: this trajectory has no body_points_m channel" in row["undefined"]

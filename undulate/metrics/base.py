@@ -1,0 +1,98 @@
+"""Shared pieces of the metrics library: the "undefined" error, run finding and resampling.
+
+A metric that the data cannot support raises `MetricUndefined` (or the record's own
+`MissingChannelError`); the tables turn either into NaN plus a reason in their `undefined`
+column, so no number is ever made up for a quantity the trajectory does not determine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from undulate.trajectory import FloatArray
+
+#: Relative spread of sample intervals below which a record counts as uniformly sampled.
+UNIFORM_TOLERANCE = 1e-3
+
+
+class MetricUndefined(ValueError):
+    """The data cannot support this quantity (too short, too few trials, no finite samples)."""
+
+
+def true_runs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """(starts, stops) of the maximal runs of True in a 1-D mask: run k is starts[k]:stops[k]."""
+    padded = np.concatenate(([False], np.asarray(mask, dtype=bool), [False]))
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return edges[::2], edges[1::2]
+
+
+def longest_finite_run(values: FloatArray) -> slice:
+    """The longest stretch of samples (rows) with every entry finite; the first one on a tie.
+
+    Spectral estimators need gap-free uniform data: they use this stretch rather than bridge a
+    gap with invented samples.
+    """
+    if np.isfinite(np.sum(values)):  # one pass; the usual case of a complete record
+        return slice(0, values.shape[0])
+    finite = np.asarray(np.isfinite(values))
+    if finite.ndim > 1:
+        finite = np.asarray(finite.reshape(finite.shape[0], -1).all(axis=1))
+    starts, stops = true_runs(finite)
+    if starts.size == 0:
+        return slice(0, 0)
+    k = int(np.argmax(stops - starts))
+    return slice(int(starts[k]), int(stops[k]))
+
+
+def uniform_samples(time_s: FloatArray, values: FloatArray) -> tuple[float, FloatArray]:
+    """The sample interval dt [s] and the values on a uniform grid (T, ...) from time_s[0].
+
+    A record whose intervals vary by less than `UNIFORM_TOLERANCE` (every simulator here) is
+    returned unchanged; otherwise (hardware clocks) it is linearly interpolated onto a grid with
+    the median interval. The values must be finite.
+    """
+    if time_s.shape[0] < 2:
+        raise MetricUndefined("fewer than two samples")
+    dt_s = typical_interval(time_s)
+    if dt_s == float(time_s[-1] - time_s[0]) / (time_s.shape[0] - 1):
+        return dt_s, values
+    n = int(np.floor((time_s[-1] - time_s[0]) / dt_s + 1e-9)) + 1
+    grid = time_s[0] + dt_s * np.arange(n)
+    flat = values.reshape(values.shape[0], -1)
+    resampled = np.column_stack([np.interp(grid, time_s, column) for column in flat.T])
+    return dt_s, resampled.reshape((n,) + values.shape[1:])
+
+
+def typical_interval(time: FloatArray) -> float:
+    """The sample interval: the mean one for a uniform record, else the median (0 if one sample)."""
+    if time.shape[0] < 2:
+        return 0.0
+    mean = float(time[-1] - time[0]) / (time.shape[0] - 1)
+    intervals = np.diff(time)
+    if np.max(np.abs(intervals - mean)) <= UNIFORM_TOLERANCE * mean:
+        return mean
+    return float(np.median(intervals))
+
+
+def interp_with_gaps(
+    grid: FloatArray, time: FloatArray, values: FloatArray, max_gap: float
+) -> FloatArray:
+    """Linear interpolation of `values` (T,) at `grid` (G,), NaN inside gaps and outside the data.
+
+    A grid point is interpolated only between finite samples at most `max_gap` apart (same
+    units as `time`); wider gaps stay NaN, never bridged.
+    """
+    finite = np.isfinite(values)
+    t, v = time[finite], values[finite]
+    out = np.full(grid.shape, np.nan)
+    if t.size == 0:
+        return out
+    right = np.searchsorted(t, grid, side="left")
+    in_range = (right < t.size) & ((right > 0) | (grid == t[0]))
+    r = np.clip(right, 1, max(t.size - 1, 1))
+    span = t[r] - t[r - 1] if t.size > 1 else np.zeros_like(grid)
+    exact = (right < t.size) & (t[np.clip(right, 0, t.size - 1)] == grid)
+    valid = in_range & ((span <= max_gap) | exact)
+    out[valid] = np.interp(grid[valid], t, v)
+    return out

@@ -1,0 +1,318 @@
+"""Ensemble measurements of one configuration: the MSD and its exponent, the distribution of D.
+
+- <X²(t)> ~ a t^b at long times (paper Fig. 2C): b = 2 ballistic, 1 diffusive, 0 localized.
+- The distribution of D fitted to A exp(-(|D - D0|/s)^alpha) (paper Fig. 3): alpha = 2
+  Gaussian, 1 exponential, with a profile-likelihood confidence interval (the paper shows 60 %).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from scipy import optimize, special
+
+from undulate.metrics.base import MetricUndefined, interp_with_gaps, typical_interval
+from undulate.metrics.travel import MAX_GAP_INTERVALS, position_in_wavelengths
+from undulate.trajectory import FloatArray, Outcome, Trajectory
+
+#: Points per gait period of the MSD's time grid.
+MSD_GRID_PER_PERIOD = 20
+#: Default start of the MSD fit window [periods]: after the first cycle's transient.
+MSD_FIT_START_PERIODS = 1.0
+#: The fit window ends where fewer than this fraction of the ensemble still has a position.
+MSD_MIN_FRACTION = 0.5
+#: The paper's confidence level for alpha (Fig. 3B error bars).
+ALPHA_CONFIDENCE = 0.6
+#: Search range of alpha; an interval that reaches a bound is reported at the bound.
+ALPHA_BOUNDS = (0.2, 20.0)
+#: Fewest finite distances the fit accepts.
+MIN_FIT_SAMPLES = 10
+
+
+@dataclasses.dataclass(frozen=True)
+class PositionTrace:
+    """X of one trial on the MSD grid t_k = k / MSD_GRID_PER_PERIOD periods, up to its end.
+
+    Attributes:
+        x_lambda: (K_i,) X at the grid times within the record; NaN in gaps [wavelengths].
+        final_lambda: X at the last finite sample [wavelengths].
+        outcome: the trial's outcome (decides what happens after the record ends).
+    """
+
+    x_lambda: FloatArray
+    final_lambda: float
+    outcome: Outcome
+
+
+def position_trace(trajectory: Trajectory, *, period_s: float | None = None) -> PositionTrace:
+    """A trajectory's `PositionTrace` (what the MSD needs, small enough to keep for 1000 trials)."""
+    t, x = position_in_wavelengths(trajectory, period_s=period_s)
+    return trace_from_positions(t, x, trajectory.outcome)
+
+
+def trace_from_positions(t: FloatArray, x: FloatArray, outcome: Outcome) -> PositionTrace:
+    """The `PositionTrace` of X (T,) [wavelengths] at t (T,) [periods from the start]."""
+    grid = np.arange(int(np.floor(t[-1] * MSD_GRID_PER_PERIOD + 1e-9)) + 1) / MSD_GRID_PER_PERIOD
+    max_gap = MAX_GAP_INTERVALS * typical_interval(t)
+    finite = np.flatnonzero(np.isfinite(x))
+    if finite.size == 0:
+        raise MetricUndefined("the position has no finite sample")
+    return PositionTrace(
+        interp_with_gaps(grid, t, x, max_gap), float(x[finite[-1]]), Outcome(outcome)
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class MSDFit:
+    """<X²> = a t^b by least squares in log-log over the window, equal weight per log time."""
+
+    exponent: float
+    prefactor_lambda2: float
+    start_periods: float
+    end_periods: float
+
+
+@dataclasses.dataclass(frozen=True)
+class MSDCurve:
+    """The ensemble mean squared displacement <X²(t)> (paper Fig. 2C inset).
+
+    Attributes:
+        t_periods: (K,) times [periods].
+        msd_lambda2: (K,) mean of X² over the trials with a position at t [wavelengths²]; NaN
+            where none has.
+        n_trials: (K,) trials contributing at each time.
+        n_ensemble: trials in the ensemble (failed trials excluded).
+    """
+
+    t_periods: FloatArray
+    msd_lambda2: FloatArray
+    n_trials: FloatArray
+    n_ensemble: int
+
+    @property
+    def ballistic_reference_lambda2(self) -> FloatArray:
+        """(K,) t²: the MSD of one wavelength per period (Fig. 2C's dashed ballistic line)."""
+        return self.t_periods**2
+
+    def fit(
+        self,
+        start_periods: float = MSD_FIT_START_PERIODS,
+        end_periods: float | None = None,
+        min_fraction: float = MSD_MIN_FRACTION,
+    ) -> MSDFit:
+        """The long-time exponent b of <X²> ~ a t^b over [start, end] periods.
+
+        `end_periods` defaults to the last time before fewer than `min_fraction` of the ensemble
+        have a position (exited trials leave it); the window must span a factor of two.
+        """
+        enough = self.n_trials >= min_fraction * self.n_ensemble
+        after = self.t_periods >= start_periods
+        if end_periods is None:
+            failing = np.flatnonzero(after & ~enough)
+            last = (failing[0] - 1) if failing.size else self.t_periods.size - 1
+            end_periods = float(self.t_periods[last]) if last >= 0 else -math.inf
+        if end_periods < 2.0 * start_periods:
+            raise MetricUndefined(
+                f"the MSD fit window [{start_periods:g}, {end_periods:.3g}] periods spans less "
+                "than a factor of 2"
+            )
+        t, msd = self.t_periods, self.msd_lambda2
+        usable = (t >= start_periods - 1e-9) & (t <= end_periods + 1e-9) & (msd > 0)
+        if usable.sum() < 5:
+            raise MetricUndefined("the MSD is zero in the fit window: no trial moved")
+        # weights 1/t: each grid point stands for d(log t) = dt/t, so every stretch of log time
+        # counts the same, as log-spaced samples would, without interpolating
+        slope, intercept = np.polyfit(
+            np.log(t[usable]), np.log(msd[usable]), 1, w=np.sqrt(1.0 / t[usable])
+        )
+        return MSDFit(
+            float(slope), float(np.exp(intercept)), float(start_periods), float(end_periods)
+        )
+
+
+def msd_curve(
+    trajectories: Iterable[Trajectory | PositionTrace], *, duration_periods: float | None = None
+) -> MSDCurve:
+    """<X²(t)> over an ensemble of trials (trajectories, or their `position_trace`s).
+
+    After its record ends, a terminated trial stays where it localized (the paper localizes the
+    robot at the point of termination), until `duration_periods` (the protocol's length) or the
+    ensemble's longest record; an exited trial has left the channel and no longer counts (its
+    later position is unknown); failed trials are left out.
+    """
+    traces = [t if isinstance(t, PositionTrace) else position_trace(t) for t in trajectories]
+    traces = [t for t in traces if t.outcome is not Outcome.FAILED]
+    if not traces:
+        raise MetricUndefined("no trial with a position (an empty or all-failed ensemble)")
+    k = max(t.x_lambda.size for t in traces)
+    if duration_periods is not None and math.isfinite(duration_periods):
+        k = max(k, int(np.floor(duration_periods * MSD_GRID_PER_PERIOD + 1e-9)) + 1)
+    x = np.full((len(traces), k), np.nan)
+    for i, trace in enumerate(traces):
+        x[i, : trace.x_lambda.size] = trace.x_lambda
+        if trace.outcome is Outcome.TERMINATED:
+            x[i, trace.x_lambda.size :] = trace.final_lambda
+    counts = np.isfinite(x).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        msd = np.where(counts > 0, np.nansum(x**2, axis=0) / counts, np.nan)
+    return MSDCurve(np.arange(k) / MSD_GRID_PER_PERIOD, msd, counts, len(traces))
+
+
+@dataclasses.dataclass(frozen=True)
+class StretchedExponentialFit:
+    """The fit of a distribution of D to A exp(-(|D - D0|/s)^alpha) for D >= lower (Fig. 3).
+
+    Attributes:
+        alpha: shape (2 Gaussian, 1 exponential).
+        alpha_low, alpha_high: the profile-likelihood interval at `confidence`.
+        confidence: its level (the paper's 0.6 by default).
+        D0_lambda: location [wavelengths].
+        scale_lambda: scale s [wavelengths].
+        lower_lambda: the lower truncation bound, the smallest distance [wavelengths].
+        n: number of distances fitted.
+        log_likelihood: maximized log likelihood.
+    """
+
+    alpha: float
+    alpha_low: float
+    alpha_high: float
+    confidence: float
+    D0_lambda: float
+    scale_lambda: float
+    lower_lambda: float
+    n: int
+    log_likelihood: float
+
+    def pdf(self, d_lambda: FloatArray) -> FloatArray:
+        """The fitted density [1/wavelength] at D (zero below `lower_lambda`); the dashed curves."""
+        d = np.asarray(d_lambda, dtype=float)
+        log_density = _log_density(d, self.D0_lambda, self.scale_lambda, self.alpha) - _log_mass(
+            self.lower_lambda, self.D0_lambda, self.scale_lambda, self.alpha
+        )
+        return np.where(d >= self.lower_lambda, np.exp(log_density), 0.0)
+
+
+def _log_density(d: FloatArray, d0: float, scale: float, alpha: float) -> FloatArray:
+    """Log of the generalized normal density alpha/(2 s Gamma(1/alpha)) exp(-|(d - D0)/s|^alpha)."""
+    z = np.abs((d - d0) / scale)
+    return math.log(alpha / (2.0 * scale)) - special.gammaln(1.0 / alpha) - z**alpha
+
+
+def _log_mass(lower: float, d0: float, scale: float, alpha: float) -> float:
+    """Log of the generalized normal's probability above `lower` (upper tail computed directly)."""
+    z = (lower - d0) / scale
+    tail = 0.5 * special.gammaincc(1.0 / alpha, abs(z) ** alpha)
+    mass = tail if z >= 0 else 1.0 - tail
+    return math.log(mass) if mass > 0 else -math.inf
+
+
+def _negative_log_likelihood(
+    y: FloatArray, theta: float, log_sigma: float, log_alpha: float
+) -> float:
+    """-log L of data y normalized to [0, 1] (truncated below 0) with D0 = (1 + sin theta)/2.
+
+    The sine keeps D0 inside the sample's range, where the density's mode must be, and lets the
+    optimizer reach the lower end smoothly (a one-sided decay); s = exp(log_sigma).
+    """
+    if not -8.0 <= log_sigma <= 3.0:
+        return math.inf
+    u = 0.5 * (1.0 + math.sin(theta))
+    sigma, alpha = math.exp(log_sigma), math.exp(log_alpha)
+    log_mass = _log_mass(0.0, u, sigma, alpha)
+    if not math.isfinite(log_mass):
+        return math.inf
+    value = -(float(np.sum(_log_density(y, u, sigma, alpha))) - y.size * log_mass)
+    return value if math.isfinite(value) else math.inf
+
+
+def _clip_log_alpha(log_alpha: float) -> float:
+    """The log of alpha, clipped to ALPHA_BOUNDS."""
+    return min(max(float(log_alpha), math.log(ALPHA_BOUNDS[0])), math.log(ALPHA_BOUNDS[1]))
+
+
+def _profile(y: FloatArray, log_alpha: float, start: FloatArray) -> tuple[float, FloatArray]:
+    """Max over (D0, s) of log L at fixed alpha, and the maximizer (warm-started from `start`)."""
+    result = optimize.minimize(
+        lambda p: _negative_log_likelihood(y, p[0], p[1], log_alpha),
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 2000},
+    )
+    return -float(result.fun), np.asarray(result.x)
+
+
+def travel_distance_fit(
+    distances_lambda: Sequence[float] | FloatArray, *, confidence: float = ALPHA_CONFIDENCE
+) -> StretchedExponentialFit:
+    """Fit the distribution of travel distances D [wavelengths] to A exp(-(|D - D0|/s)^alpha).
+
+    The paper's Fig. 3 form with the scale s made explicit (a fixed unit would make alpha depend
+    on the unit). The density is the generalized normal truncated below at the smallest distance
+    (the truncation point's maximum-likelihood value), fitted by maximum likelihood with D0, the
+    mode, kept within the sample's range: so both a bell (alpha near 2, D0 inside) and a one-sided
+    decay from near the start (alpha near 1, D0 at the lower end) are members. The upper side is
+    not truncated: truncating both sides at the extremes biases alpha low (docs/metrics.md).
+    The interval is the profile likelihood's:
+    {alpha : 2 (max log L - max over D0, s of log L(alpha)) <= chi2_1 quantile at `confidence`}.
+    """
+    d = np.asarray(distances_lambda, dtype=float)
+    d = d[np.isfinite(d)]
+    if d.size < MIN_FIT_SAMPLES:
+        raise MetricUndefined(f"{d.size} finite travel distances; the fit needs {MIN_FIT_SAMPLES}")
+    lower = float(d.min())
+    width = float(d.max()) - lower
+    if not width > 0:
+        raise MetricUndefined("every travel distance is the same: the distribution has no shape")
+    y = (d - lower) / width
+    spread = max(float(np.std(y)), 1e-3)
+    best: optimize.OptimizeResult | None = None
+    starts = (
+        (math.asin(2.0 * float(np.median(y)) - 1.0), math.log(spread), math.log(2.0)),
+        (-0.5 * math.pi, math.log(float(y.mean()) + 1e-3), 0.0),
+    )
+    for start in starts:
+        result = optimize.minimize(
+            lambda p: _negative_log_likelihood(y, p[0], p[1], _clip_log_alpha(p[2])),
+            np.asarray(start),
+            method="Nelder-Mead",
+            options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 4000},
+        )
+        if best is None or result.fun < best.fun:
+            best = result
+    assert best is not None
+    log_alpha_hat = _clip_log_alpha(best.x[2])
+    peak, nuisance = _profile(y, log_alpha_hat, best.x[:2])
+    drop = (
+        float(special.erfinv(confidence)) ** 2
+    )  # half the chi2_1 quantile: (sqrt2 erfinv c)^2 / 2
+
+    def excess(log_alpha: float) -> float:
+        return peak - _profile(y, log_alpha, nuisance)[0] - drop
+
+    ends = []
+    for direction, bound in ((-1.0, math.log(ALPHA_BOUNDS[0])), (1.0, math.log(ALPHA_BOUNDS[1]))):
+        inner, step = log_alpha_hat, 0.05
+        end = bound
+        while (direction * (bound - inner)) > 1e-12:
+            outer = min(max(inner + direction * step, min(inner, bound)), max(inner, bound))
+            if excess(outer) > 0:
+                end = optimize.brentq(excess, min(inner, outer), max(inner, outer), xtol=1e-4)
+                break
+            inner, step = outer, step * 2.0
+        ends.append(end)
+    d0 = lower + 0.5 * (1.0 + math.sin(float(nuisance[0]))) * width
+    scale = math.exp(float(nuisance[1])) * width
+    return StretchedExponentialFit(
+        alpha=math.exp(log_alpha_hat),
+        alpha_low=math.exp(ends[0]),
+        alpha_high=math.exp(ends[1]),
+        confidence=confidence,
+        D0_lambda=d0,
+        scale_lambda=scale,
+        lower_lambda=lower,
+        n=int(d.size),
+        log_likelihood=peak - d.size * math.log(width),
+    )

@@ -1,0 +1,67 @@
+"""Built-in metric plugins: small per-trial measurements beside the paper's, and the contract.
+
+A metric plugin is a callable `(Trajectory) -> Mapping[str, float | int | str]`; each key `k` of
+plugin `name` becomes the per-trial column `name__k` (double underscore: no clash with the
+dotted sweep columns, and a valid MATLAB name). A plugin that cannot measure a trajectory raises
+`MissingChannelError` (via `Trajectory.require`) or `MetricUndefined`; the row then records why
+in its `undefined` column. Per configuration, each numeric column gets `name__k_mean` and
+`name__k_std`, unless the plugin has a `per_configuration(trial_rows) -> Mapping` attribute,
+whose keys become `name__key`. Register one with the entry-point group `undulate.metrics`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Protocol
+
+import numpy as np
+
+from undulate.metrics.base import MetricUndefined
+from undulate.trajectory import Trajectory
+
+Scalar = float | int | str
+
+
+class TrialMetric(Protocol):
+    """The metric plugin contract (see the module docstring)."""
+
+    def __call__(self, trajectory: Trajectory) -> Mapping[str, Scalar]:
+        """Columns for one trial."""
+        ...
+
+
+def body_excursion(trajectory: Trajectory) -> dict[str, Scalar]:
+    """Highest body point and widest lateral excursion: the flip rule's 15 cm and the walls.
+
+    max_height_m: the largest z of any body point [m] (paper Methods: flip above 15 cm);
+    max_lateral_m: the largest |y| of any body point from the centerline [m] (wedging, Fig. 1E).
+    """
+    trajectory.require("body_points_m")
+    assert trajectory.body_points_m is not None
+    points = np.asarray(trajectory.body_points_m, dtype=float)
+    height = float(np.fmax.reduce(points[:, :, 2], axis=None))  # fmax skips NaN samples
+    lateral = float(np.fmax.reduce(np.abs(points[:, :, 1]), axis=None))
+    if not (np.isfinite(height) and np.isfinite(lateral)):
+        raise MetricUndefined("no finite body point")
+    return {"max_height_m": height, "max_lateral_m": lateral}
+
+
+def torque_load(trajectory: Trajectory) -> dict[str, Scalar]:
+    """How hard the servos work: RMS and peak applied torque over every joint [N·m].
+
+    peak_joint is the 1-based joint (1 = head) where the peak occurred: the overload rule's view.
+    """
+    trajectory.require("joint_torques_Nm")
+    assert trajectory.joint_torques_Nm is not None
+    torque = np.asarray(trajectory.joint_torques_Nm, dtype=float)
+    squared = torque**2
+    finite = np.isfinite(squared)
+    count = int(np.count_nonzero(finite))
+    if count == 0:
+        raise MetricUndefined("no finite torque sample")
+    peak = np.fmax.reduce(squared, axis=0)  # per joint, NaN samples skipped
+    return {
+        "rms_Nm": float(np.sqrt(np.sum(squared, where=finite) / count)),
+        "peak_Nm": float(np.sqrt(np.nanmax(peak))),
+        "peak_joint": int(np.nanargmax(peak)) + 1,
+    }

@@ -1,0 +1,574 @@
+"""The per-trial and per-configuration tables, and their CSV files.
+
+`build_tables` streams one configuration at a time: of each trajectory it keeps only its row and
+its small `PositionTrace`, so 1000 trials of 10 cycles at 500 Hz never sit in memory together.
+Every quantity a trajectory cannot support is NaN, and the row's `undefined` column says why
+("group: reason; ..."). Column definitions: docs/metrics.md.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from undulate import registry
+from undulate.metrics.base import MetricUndefined
+from undulate.metrics.ensemble import (
+    PositionTrace,
+    msd_curve,
+    position_trace,
+    trace_from_positions,
+    travel_distance_fit,
+)
+from undulate.metrics.spectra import torque_spectrum
+from undulate.metrics.timebase import gait_frequency_Hz, gait_period
+from undulate.metrics.tracking import trajectory_tracking
+from undulate.metrics.travel import (
+    BACKWARD_THRESHOLD_LAMBDA,
+    TRAP_BAND_LAMBDA,
+    TRAP_WINDOW_PERIODS,
+    backward_events_on_grid,
+    center_of_mass_x_m,
+    position_grid,
+    position_in_wavelengths,
+    trapping_on_grid,
+    travel_distance,
+)
+from undulate.scenario.configuration import Configuration
+from undulate.termination.rules import TimeLimitRule
+from undulate.trajectory import MissingChannelError, Outcome, Trajectory
+
+#: Built-in per-trial columns, in table order (after config_index, trial_index and the sweep).
+TRIAL_COLUMNS = (
+    "seed",
+    "backend",
+    "outcome",
+    "reason",
+    "duration_s",
+    "period_s",
+    "period_source",
+    "duration_periods",
+    "n_completed_periods",
+    "wavelength_m",
+    "position_source",
+    "position_nan_fraction",
+    "x0_m",
+    "D_m",
+    "D_lambda",
+    "max_X_lambda",
+    "D_per_period_lambda",
+    "mean_speed_lambda_per_period",
+    "n_backward_events",
+    "backward_duration_periods",
+    "n_trap_episodes",
+    "trapped_duration_periods",
+    "longest_trap_periods",
+    "longest_trap_position_lambda",
+    "P_broad_over_P0",
+    "P_broad_Nm2",
+    "P0_Nm2",
+    "spectrum_periods",
+    "tracking_rms_error_rad",
+    "tracking_lag_s",
+    "gait_frequency_Hz",
+    "commanded_frequency_Hz",
+    "undefined",
+)
+
+#: Built-in per-configuration columns, in table order (after config_index and the sweep).
+CONFIG_COLUMNS = (
+    "n_trials",
+    "n_exited",
+    "n_terminated",
+    "n_time_limit",
+    "n_failed",
+    "termination_probability",
+    "D_per_period_mean_lambda",
+    "D_per_period_std_lambda",
+    "n_D_per_period",
+    "D_mean_lambda",
+    "D_std_lambda",
+    "msd_exponent",
+    "msd_prefactor_lambda2",
+    "msd_fit_start_periods",
+    "msd_fit_end_periods",
+    "alpha",
+    "alpha_ci_low",
+    "alpha_ci_high",
+    "alpha_confidence",
+    "D0_lambda",
+    "D_scale_lambda",
+    "P_broad_over_P0_mean",
+    "P_broad_over_P0_std",
+    "n_P_broad_over_P0",
+    "backward_events_mean",
+    "trap_episodes_mean",
+    "trapped_fraction_mean",
+    "tracking_rms_error_mean_rad",
+    "tracking_lag_mean_s",
+    "gait_frequency_mean_Hz",
+    "undefined",
+)
+
+#: What the command line prints per configuration, after config_index and the sweep columns.
+SUMMARY_COLUMNS = (
+    "n_trials",
+    "D_per_period_mean_lambda",
+    "D_per_period_std_lambda",
+    "termination_probability",
+    "msd_exponent",
+    "alpha",
+    "P_broad_over_P0_mean",
+)
+
+Plugin = Callable[[Trajectory], Mapping[str, Any]]
+_UNDEFINED_ERRORS = (MetricUndefined, MissingChannelError)
+
+
+def metric_plugins(plugins: Mapping[str, Plugin] | None = None) -> list[tuple[str, Plugin]]:
+    """The metric plugins to run: `plugins` as given, or every registered one (default).
+
+    A registered plugin that fails to import is skipped with a warning naming it.
+    """
+    if plugins is not None:
+        return list(plugins.items())
+    found = []
+    for entry in registry.entries("metrics"):
+        obj, problem = registry.try_load(entry)
+        if problem is not None:
+            warnings.warn(f"metric plugin {entry.name!r} is skipped: {problem}", stacklevel=2)
+            continue
+        found.append((entry.name, obj))
+    return found
+
+
+def protocol_duration_s(config: Configuration) -> float:
+    """How long a trial may run [s]: the shortest time-limit rule, else the gait's cycles."""
+    gait_s = float(config.scenario.gait.duration_s)
+    limits = [
+        gait_s if rule.cycles is None else rule.cycles * config.period_s
+        for rule in config.scenario.termination
+        if isinstance(rule, TimeLimitRule)
+    ]
+    return min(limits) if limits else gait_s
+
+
+def _scalar(value: Any) -> Any:
+    if isinstance(value, bool | np.bool_):
+        return int(value)
+    if isinstance(value, int | float | str | np.integer | np.floating):
+        return value.item() if isinstance(value, np.generic) else value
+    raise TypeError(f"a metric value must be a number or a string, got {type(value).__name__}")
+
+
+class _Row:
+    """One table row being filled, with the reasons of its undefined entries."""
+
+    def __init__(self, columns: Sequence[str]) -> None:
+        self.values: dict[str, Any] = dict.fromkeys(columns, math.nan)
+        self.undefined: list[str] = []
+
+    def undefined_because(self, group: str, error: Exception | str) -> None:
+        self.undefined.append(f"{group}: {error}")
+
+    def attempt(self, group: str, compute: Callable[[], Any]) -> Any:
+        """compute(), or None with the reason recorded when the data cannot support it."""
+        try:
+            return compute()
+        except _UNDEFINED_ERRORS as error:
+            self.undefined_because(group, error)
+            return None
+
+    def finish(self) -> dict[str, Any]:
+        self.values["undefined"] = "; ".join(self.undefined)
+        return self.values
+
+
+def _trial_row(
+    trajectory: Trajectory, duration_s: float | None, plugins: Sequence[tuple[str, Plugin]]
+) -> tuple[dict[str, Any], PositionTrace | None]:
+    row = _Row(TRIAL_COLUMNS)
+    values = row.values
+    values.update(
+        seed=trajectory.attrs.get("seed", math.nan),
+        backend=trajectory.attrs.get("backend", ""),
+        outcome=trajectory.outcome.value,
+        reason=trajectory.reason,
+        wavelength_m=float(trajectory.wavelength_m),
+        period_source="",
+        position_source="",
+    )
+    if trajectory.n_samples < 2:
+        row.undefined_because("all", f"the record has {trajectory.n_samples} sample(s)")
+        return row.finish(), None
+    time_s = trajectory.time_s
+    values["duration_s"] = float(time_s[-1] - time_s[0])
+
+    period = math.nan
+    found = row.attempt("period", lambda: gait_period(trajectory))
+    if found is not None:
+        period, values["period_source"] = found
+        values["period_s"] = period
+        values["duration_periods"] = values["duration_s"] / period
+        values["n_completed_periods"] = math.floor(values["duration_periods"] + 1e-9)
+    if values["period_source"] != "record":
+        duration_s = None  # the scenario's protocol is in the scenario's periods, not the log's
+
+    for column, channel in (
+        ("gait_frequency_Hz", "joint_angles_rad"),
+        ("commanded_frequency_Hz", "commanded_angles_rad"),
+    ):
+        angles = getattr(trajectory, channel)
+        if angles is None:
+            row.undefined_because(column, f"no {channel} channel")
+            continue
+        values[column] = row.attempt(column, functools.partial(gait_frequency_Hz, time_s, angles))
+
+    trace = _travel_columns(trajectory, row, period, duration_s)
+
+    spectrum = row.attempt("torque_spectrum", lambda: torque_spectrum(trajectory, period_s=period))
+    if spectrum is not None:
+        values.update(
+            P_broad_over_P0=spectrum.ratio,
+            P_broad_Nm2=spectrum.P_broad_Nm2,
+            P0_Nm2=spectrum.P0_Nm2,
+            spectrum_periods=spectrum.segment_periods,
+        )
+
+    tracking = row.attempt("tracking", lambda: trajectory_tracking(trajectory, 1.0 / period))
+    if tracking is not None:
+        values.update(tracking_rms_error_rad=tracking.rms_error_rad, tracking_lag_s=tracking.lag_s)
+        if not math.isfinite(tracking.lag_s):
+            row.undefined_because("tracking_lag_s", "no gait frequency or no gap-free stretch")
+
+    for name, plugin in plugins:
+        _plugin_columns(name, plugin, trajectory, row)
+    return {k: (math.nan if v is None else v) for k, v in row.finish().items()}, trace
+
+
+def _travel_columns(
+    trajectory: Trajectory, row: _Row, period: float, duration_s: float | None
+) -> PositionTrace | None:
+    values = row.values
+    found = row.attempt("travel", lambda: center_of_mass_x_m(trajectory))
+    if found is None:
+        return None
+    x_m, values["position_source"] = found
+    values["position_nan_fraction"] = float(np.mean(~np.isfinite(x_m)))
+    distance = row.attempt(
+        "travel", lambda: travel_distance(trajectory, duration_s=duration_s, period_s=period)
+    )
+    if distance is None:
+        return None
+    values.update(x0_m=distance.x0_m, D_m=distance.D_m, D_per_period_lambda=distance.D_per_period)
+    if distance.reason:
+        row.undefined_because("D_per_period_lambda", distance.reason)
+    if not math.isfinite(period):
+        row.undefined_because("X(t)", "the gait period is unknown")
+        return None
+    position = row.attempt("X(t)", lambda: position_in_wavelengths(trajectory, period_s=period))
+    if position is None:
+        return None
+    t, x = position
+    values["D_lambda"] = distance.D_m / float(trajectory.wavelength_m)
+    values["max_X_lambda"] = float(np.nanmax(x))
+    values["mean_speed_lambda_per_period"] = values["D_lambda"] / distance.duration_periods
+    on_grid = row.attempt("X(t)", lambda: position_grid(t, x))
+    if on_grid is None:
+        return None
+    grid, x_grid = on_grid
+    events = row.attempt(
+        "backward_motion", lambda: backward_events_on_grid(grid, x_grid, BACKWARD_THRESHOLD_LAMBDA)
+    )
+    if events is not None:
+        values["n_backward_events"] = len(events)
+        values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
+    traps = row.attempt(
+        "trapping", lambda: trapping_on_grid(grid, x_grid, TRAP_WINDOW_PERIODS, TRAP_BAND_LAMBDA)
+    )
+    if traps is not None:
+        values["n_trap_episodes"] = len(traps)
+        values["trapped_duration_periods"] = float(sum(e.duration_periods for e in traps))
+        if traps:
+            longest = max(traps, key=lambda e: e.duration_periods)
+            values["longest_trap_periods"] = longest.duration_periods
+            values["longest_trap_position_lambda"] = longest.position_lambda
+        else:
+            values["longest_trap_periods"] = 0.0
+    return trace_from_positions(t, x, trajectory.outcome)
+
+
+def _plugin_columns(name: str, plugin: Plugin, trajectory: Trajectory, row: _Row) -> None:
+    try:
+        produced = plugin(trajectory)
+        columns = {f"{name}__{key}": _scalar(value) for key, value in produced.items()}
+    except _UNDEFINED_ERRORS as error:
+        row.undefined_because(f"plugin {name}", error)
+        return
+    except Exception as error:  # a broken plugin must not lose the other metrics
+        warnings.warn(f"metric plugin {name!r} failed; see the 'undefined' column", stacklevel=3)
+        row.undefined_because(f"plugin {name}", f"failed: {type(error).__name__}: {error}")
+        return
+    row.values.update(columns)
+
+
+def trial_metrics(
+    trajectory: Trajectory,
+    *,
+    duration_s: float | None = None,
+    plugins: Mapping[str, Plugin] | None = None,
+) -> dict[str, Any]:
+    """One trial's row: every built-in per-trial column and each metric plugin's columns.
+
+    `duration_s` is the protocol's length [s] (the scenario's time limit), needed to divide a
+    terminated trial's D by the periods it stayed localized; default: the record's
+    attrs["duration_s"], else that column is NaN with the reason. `plugins` defaults to every
+    registered metric plugin.
+    """
+    return _trial_row(trajectory, duration_s, metric_plugins(plugins))[0]
+
+
+def _stats(values: pd.Series) -> tuple[float, float, int]:
+    """Mean, sample standard deviation (ddof 1) and count of the finite values."""
+    finite = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return math.nan, math.nan, 0
+    std = float(np.std(finite, ddof=1)) if finite.size > 1 else math.nan
+    return float(np.mean(finite)), std, int(finite.size)
+
+
+def _configuration_row(
+    trial_rows: pd.DataFrame,
+    traces: Sequence[PositionTrace | None],
+    duration_periods: float | None,
+    plugins: Sequence[tuple[str, Plugin]],
+) -> dict[str, Any]:
+    row = _Row(CONFIG_COLUMNS)
+    values = row.values
+    outcomes = trial_rows["outcome"] if "outcome" in trial_rows else pd.Series(dtype=str)
+    values["n_trials"] = len(trial_rows)
+    for outcome in Outcome:
+        values[f"n_{outcome.value}"] = int((outcomes == outcome.value).sum())
+    if len(trial_rows) == 0:
+        row.undefined_because("all", "no trials")
+        return row.finish()
+    valid = trial_rows[outcomes != Outcome.FAILED.value]
+    if len(valid) == 0:
+        row.undefined_because("all", "every trial failed")
+    else:
+        values["termination_probability"] = values["n_terminated"] / len(valid)
+    mean, std, n = _stats(valid["D_per_period_lambda"])
+    values.update(D_per_period_mean_lambda=mean, D_per_period_std_lambda=std, n_D_per_period=n)
+    values["D_mean_lambda"], values["D_std_lambda"], _ = _stats(valid["D_lambda"])
+
+    usable = [t for t in traces if t is not None]
+    curve = row.attempt("msd", lambda: msd_curve(usable, duration_periods=duration_periods))
+    fit = row.attempt("msd", curve.fit) if curve is not None else None
+    if fit is not None:
+        values.update(
+            msd_exponent=fit.exponent,
+            msd_prefactor_lambda2=fit.prefactor_lambda2,
+            msd_fit_start_periods=fit.start_periods,
+            msd_fit_end_periods=fit.end_periods,
+        )
+    shape = row.attempt(
+        "alpha", lambda: travel_distance_fit(valid["D_lambda"].to_numpy(dtype=float))
+    )
+    if shape is not None:
+        values.update(
+            alpha=shape.alpha,
+            alpha_ci_low=shape.alpha_low,
+            alpha_ci_high=shape.alpha_high,
+            alpha_confidence=shape.confidence,
+            D0_lambda=shape.D0_lambda,
+            D_scale_lambda=shape.scale_lambda,
+        )
+    mean, std, n = _stats(valid["P_broad_over_P0"])
+    values.update(P_broad_over_P0_mean=mean, P_broad_over_P0_std=std, n_P_broad_over_P0=n)
+    if n == 0:
+        row.undefined_because("P_broad_over_P0", "no trial has a torque spectrum")
+    trapped_fraction = valid["trapped_duration_periods"] / valid["duration_periods"]
+    for column, series in (
+        ("backward_events_mean", valid["n_backward_events"]),
+        ("trap_episodes_mean", valid["n_trap_episodes"]),
+        ("trapped_fraction_mean", trapped_fraction),
+        ("tracking_rms_error_mean_rad", valid["tracking_rms_error_rad"]),
+        ("tracking_lag_mean_s", valid["tracking_lag_s"]),
+        ("gait_frequency_mean_Hz", valid["gait_frequency_Hz"]),
+    ):
+        values[column] = _stats(series)[0]
+    for name, plugin in plugins:
+        values.update(_plugin_configuration_columns(name, plugin, valid, row))
+    return row.finish()
+
+
+def _plugin_configuration_columns(
+    name: str, plugin: Plugin, rows: pd.DataFrame, row: _Row
+) -> dict[str, Any]:
+    per_configuration = getattr(plugin, "per_configuration", None)
+    if per_configuration is not None:
+        try:
+            return {f"{name}__{k}": _scalar(v) for k, v in per_configuration(rows).items()}
+        except _UNDEFINED_ERRORS as error:
+            row.undefined_because(f"plugin {name}", error)
+        except Exception as error:  # a broken plugin must not lose the other metrics
+            warnings.warn(
+                f"metric plugin {name!r} failed; see the 'undefined' column", stacklevel=3
+            )
+            row.undefined_because(f"plugin {name}", f"failed: {type(error).__name__}: {error}")
+        return {}
+    columns: dict[str, Any] = {}
+    for column in rows.columns:
+        if column.startswith(f"{name}__") and pd.api.types.is_numeric_dtype(rows[column]):
+            mean, std, _ = _stats(rows[column])
+            columns[f"{column}_mean"], columns[f"{column}_std"] = mean, std
+    return columns
+
+
+def configuration_metrics(
+    trajectories: Sequence[Trajectory],
+    trial_rows: pd.DataFrame,
+    *,
+    duration_s: float | None = None,
+    plugins: Mapping[str, Plugin] | None = None,
+) -> dict[str, Any]:
+    """One configuration's row from its trajectories and their `trial_metrics` rows.
+
+    An empty ensemble gives a row with n_trials = 0 and every metric NaN ("all: no trials").
+    `duration_s` is the protocol's length [s], as for `trial_metrics`.
+    """
+    traces: list[PositionTrace | None] = []
+    for trajectory in trajectories:
+        try:
+            traces.append(position_trace(trajectory))
+        except _UNDEFINED_ERRORS:
+            traces.append(None)
+    periods = [t.period_s for t in trajectories if math.isfinite(t.period_s) and t.period_s > 0]
+    duration_periods = duration_s / periods[0] if duration_s is not None and periods else None
+    return _configuration_row(trial_rows, traces, duration_periods, metric_plugins(plugins))
+
+
+def build_tables(
+    groups: Iterable[tuple[Configuration, Iterable[Trajectory]]],
+    *,
+    plugins: Mapping[str, Plugin] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The per-trial and per-configuration tables of a run, one configuration at a time.
+
+    Columns: config_index, trial_index (per-trial only), the sweep values named by their dotted
+    parameter, then `TRIAL_COLUMNS` / `CONFIG_COLUMNS`, then the plugins' columns. Rows are
+    sorted by (config_index, trial_index). `plugins` defaults to every registered metric plugin.
+    """
+    chosen = metric_plugins(plugins)
+    trial_rows: list[dict[str, Any]] = []
+    config_rows: list[dict[str, Any]] = []
+    sweep: list[str] = []
+    for config, trajectories in groups:
+        duration_s = protocol_duration_s(config)
+        identity = {"config_index": config.index, **config.values}
+        sweep = sweep or list(config.values)
+        rows, traces = [], []
+        for position, trajectory in enumerate(trajectories):
+            stated = trajectory.attrs.get("config_index", config.index)
+            if stated != config.index:
+                raise ValueError(
+                    f"a trajectory of configuration {stated} was grouped under configuration "
+                    f"{config.index}"
+                )
+            row, trace = _trial_row(trajectory, duration_s, chosen)
+            rows.append(
+                {
+                    **identity,
+                    "trial_index": int(trajectory.attrs.get("trial_index", position)),
+                    **row,
+                }
+            )
+            traces.append(trace)
+        frame = pd.DataFrame(
+            rows,
+            columns=_union_columns(
+                rows, ["config_index", "trial_index", *config.values, *TRIAL_COLUMNS]
+            ),
+        )
+        duration_periods = duration_s / config.period_s
+        config_rows.append(
+            {**identity, **_configuration_row(frame, traces, duration_periods, chosen)}
+        )
+        trial_rows.extend(rows)
+    per_trial = pd.DataFrame(
+        trial_rows,
+        columns=_union_columns(trial_rows, ["config_index", "trial_index", *sweep, *TRIAL_COLUMNS]),
+    )
+    per_config = pd.DataFrame(
+        config_rows, columns=_union_columns(config_rows, ["config_index", *sweep, *CONFIG_COLUMNS])
+    )
+    per_trial = per_trial.sort_values(
+        ["config_index", "trial_index"], kind="stable", ignore_index=True
+    )
+    return per_trial, per_config.sort_values("config_index", kind="stable", ignore_index=True)
+
+
+def _union_columns(rows: Sequence[Mapping[str, Any]], leading: Sequence[str]) -> list[str]:
+    """`leading` then every other key of the rows in first-seen order (plugin columns)."""
+    columns = dict.fromkeys(leading)
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    return list(columns)
+
+
+def summary_table(per_config: pd.DataFrame) -> pd.DataFrame:
+    """config_index, the sweep columns and `SUMMARY_COLUMNS`: what the command line prints."""
+    first = (
+        per_config.columns.get_loc("n_trials")
+        if "n_trials" in per_config
+        else len(per_config.columns)
+    )
+    leading = list(per_config.columns[:first])
+    return per_config[leading + [c for c in SUMMARY_COLUMNS if c in per_config]]
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """Write under a temporary name and rename, so a crash never leaves half a table."""
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", newline="", encoding="utf-8") as stream:
+            frame.to_csv(stream, index=False, na_rep="NaN")
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_tables(
+    per_trial: pd.DataFrame, per_config: pd.DataFrame, run_dir: str | Path
+) -> tuple[Path, Path]:
+    """Write `per_trial.csv` and `per_config.csv` into `run_dir`; returns their paths.
+
+    Plain comma-separated UTF-8 with one header line, NaN written as "NaN", full float precision:
+    `pandas.read_csv` and MATLAB's `readtable` read them as they are.
+    """
+    directory = Path(run_dir)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = directory / "per_trial.csv", directory / "per_config.csv"
+    _write_csv(per_trial, paths[0])
+    _write_csv(per_config, paths[1])
+    return paths
+
+
+def read_tables(run_dir: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Read the two tables `write_tables` wrote (empty text stays "", "NaN" becomes NaN)."""
+    directory = Path(run_dir)
+    return tuple(  # type: ignore[return-value]
+        pd.read_csv(directory / name, keep_default_na=False, na_values=["NaN"])
+        for name in ("per_trial.csv", "per_config.csv")
+    )
