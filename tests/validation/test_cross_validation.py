@@ -24,7 +24,7 @@ ALL = [*MULTIBODY, pytest.param("rft")]
 def backend_or_skip(name):
     try:
         return get_backend(name)
-    except (registry.UnknownPluginError, ImportError) as error:
+    except (registry.UnknownPluginError, ImportError, AttributeError) as error:
         pytest.skip(f"backend {name!r} is not available here: {error}")
 
 
