@@ -1,0 +1,297 @@
+"""The RFT backend: generalized resistive force theory, all trials of a configuration at once."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+from pydantic import Field
+
+from undulate.backends.base import Backend, BackendError, finish_trajectory
+from undulate.backends.rft import integrate
+from undulate.backends.rft.mapping import landscape_for
+from undulate.backends.rft.model import (
+    Landscape,
+    Undulator,
+    VelocityCoefficients,
+    acceleration_closed_form,
+    acceleration_quadrature,
+    bending_moments_closed_form,
+    bending_moments_quadrature,
+    lock_parameter,
+    velocity_closed_form,
+    velocity_coefficients,
+    velocity_quadrature,
+)
+from undulate.scenario.configuration import Configuration, TrialSpec, initial_conditions
+from undulate.spec import StrictModel
+from undulate.termination.rules import TrappedRule
+from undulate.trajectory import Outcome, Trajectory
+
+
+class RFTOptions(StrictModel):
+    """The ``backends.rft`` section of a scenario."""
+
+    amplitude_over_wavelength: float | None = Field(
+        None,
+        gt=0,
+        le=0.5,
+        description="lateral amplitude b / lambda [-]; default: the gait's heading amplitude "
+        "Theta over 2 pi (small-slope theory: b k = Theta)",
+    )
+    body_length_wavelengths: float = Field(1.0, gt=0, description="body length L / lambda [-]")
+    steps_per_period: int = Field(
+        64, ge=4, le=1_000_000, description="fixed integration steps per gait period [-]"
+    )
+    rhs: Literal["closed_form", "quadrature"] = Field(
+        "closed_form", description="velocity and torque from the closed form or by quadrature"
+    )
+    engine: Literal["auto", "numba", "numpy"] = Field(
+        "auto", description="compiled kernel (numba, if installed) or vectorized numpy"
+    )
+    drag_coefficient_N_s_per_m2: float = Field(
+        1.0, gt=0, description="longitudinal drag coefficient C_L [N·s/m²]; torques scale with it"
+    )
+    boulder_drag_per_d: float = Field(
+        18.75,
+        ge=0,
+        description="aubry_andre terrains only: drag contrast per exposed boulder height in "
+        "units of d, Delta = kappa s/d and Gamma = kappa h/d [-]",
+    )
+    localization: TrappedRule = Field(
+        default_factory=TrappedRule,
+        description="the rule that classifies a trial as localized (attrs, not termination)",
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Model:
+    """Everything the integration of one configuration needs."""
+
+    landscape: Landscape
+    body: Undulator
+    coefficients: VelocityCoefficients
+    delta: float
+    gamma: float
+    base_spacing_m: float
+
+    @property
+    def lock_parameter(self) -> float:
+        """epsilon; the undulator phase-locks at Gamma = 0 iff epsilon >= 1."""
+        return lock_parameter(self.landscape, self.body, self.base_spacing_m)
+
+
+class RFTBackend(Backend):
+    """A prescribed undulation in a drag-anisotropy landscape (paper, Theory and Methods)."""
+
+    name: ClassVar[str] = "rft"
+    description: ClassVar[str] = (
+        "generalized resistive force theory: a prescribed undulation in a drag-anisotropy landscape"
+    )
+    Options: ClassVar[type[RFTOptions]] = RFTOptions
+    options: RFTOptions
+
+    def model(self, config: Configuration) -> Model:
+        """The landscape, the body and the closed-form coefficients of a configuration."""
+        opts = self.options
+        wavelength = config.wavelength_m
+        landscape, delta, gamma, spacing = landscape_for(
+            config.scenario.terrain, wavelength, opts.boulder_drag_per_d
+        )
+        if opts.amplitude_over_wavelength is not None:
+            amplitude = opts.amplitude_over_wavelength * wavelength
+        else:
+            gait = config.scenario.gait
+            heading = getattr(gait, "heading_amplitude_rad", None)
+            if heading is None:
+                raise BackendError(
+                    f"gait kind {gait.kind!r} has no heading amplitude: "
+                    "set backends.rft.amplitude_over_wavelength"
+                )
+            amplitude = heading(config.scenario.robot.n_joints) * wavelength / (2.0 * math.pi)
+        body = Undulator(
+            amplitude_m=amplitude,
+            wavelength_m=wavelength,
+            period_s=config.period_s,
+            length_m=opts.body_length_wavelengths * wavelength,
+            n_joints=config.scenario.robot.n_joints,
+        )
+        return Model(landscape, body, velocity_coefficients(landscape, body), delta, gamma, spacing)
+
+    def engine(self) -> str:
+        """The engine that will run: ``numba`` or ``numpy``."""
+        opts = self.options
+        if opts.rhs == "quadrature":
+            if opts.engine == "numba":
+                raise BackendError("backends.rft: the numba engine integrates the closed form only")
+            return "numpy"
+        if opts.engine == "auto":
+            return "numba" if integrate.numba_available() else "numpy"
+        if opts.engine == "numba" and not integrate.numba_available():
+            raise BackendError("backends.rft.engine is numba but numba is not installed")
+        return opts.engine
+
+    def integrate(
+        self, config: Configuration, model: Model, x0_m: Any, wave_phase_rad: Any
+    ) -> integrate.Grid:
+        """Center positions of every trial on the integration grid, from t = 0 to the gait's end."""
+        step, n_steps = integrate.steps_for(
+            config.scenario.gait.duration_s, config.period_s, self.options.steps_per_period
+        )
+        x0 = np.asarray(x0_m, dtype=float)
+        phase = np.asarray(wave_phase_rad, dtype=float)
+        engine = self.engine()
+        if engine == "numba":
+            return integrate.phase_kernel_grid(model.coefficients, x0, phase, step, n_steps)
+        if self.options.rhs == "quadrature":
+            landscape, body = model.landscape, model.body
+            return integrate.dop853_grid(
+                lambda x, t: velocity_quadrature(landscape, body, x, t, phase),
+                lambda x, t: acceleration_quadrature(landscape, body, x, t, phase),
+                x0,
+                step,
+                n_steps,
+            )
+        c = model.coefficients
+        return integrate.dop853_grid(
+            lambda x, t: velocity_closed_form(c, x, t, phase),
+            lambda x, t: acceleration_closed_form(c, x, t, phase),
+            x0,
+            step,
+            n_steps,
+        )
+
+    def run_trial(self, config: Configuration, trial: TrialSpec) -> Trajectory:
+        """One trial (see `run_trials`)."""
+        return self.run_trials(config, [trial])[0]
+
+    def run_trials(self, config: Configuration, trials: Sequence[TrialSpec]) -> list[Trajectory]:
+        """Integrate every trial of the configuration in one vectorized call, then record each."""
+        if not trials:
+            return []
+        model = self.model(config)
+        starts, layouts = [], []
+        for trial in trials:
+            rng = trial.rng()
+            starts.append(initial_conditions(config, rng))
+            layouts.append(config.layout(rng))
+        x0 = np.array([start.com_x_m for start in starts])
+        # The trial's gait phase enters the prescribed wave as y = b sin(k s + omega t - phase).
+        wave_phase = -np.array([start.phase_rad for start in starts])
+        grid = self.integrate(config, model, x0, wave_phase)
+        recording = config.scenario.recording
+        duration = config.scenario.gait.duration_s
+        n_samples = int(math.floor(duration * recording.rate_Hz + 1e-9)) + 1
+        time_s = np.arange(n_samples) / recording.rate_Hz
+        x_rec = integrate.hermite_quintic(grid, time_s)
+        result = []
+        for i, trial in enumerate(trials):
+            trajectory = self._record(config, model, time_s, x_rec[:, i], wave_phase[i])
+            trajectory.attrs.update(
+                backend=self.name,
+                config_index=config.index,
+                trial_index=trial.trial_index,
+                seed=trial.seed,
+                initial_phase_rad=starts[i].phase_rad,
+                initial_com_x_m=starts[i].com_x_m,
+                engine=self.engine(),
+            )
+            if trajectory.outcome is not Outcome.FAILED:
+                trajectory = finish_trajectory(
+                    trajectory, config.scenario.termination, config.termination_context(layouts[i])
+                )
+            result.append(trajectory)
+        return result
+
+    def _record(
+        self,
+        config: Configuration,
+        model: Model,
+        time_s: np.ndarray,
+        x_m: np.ndarray,
+        wave_phase: float,
+    ) -> Trajectory:
+        """The trajectory record of one trial from its center positions at the sample times."""
+        body, channels = model.body, set(config.scenario.recording.channels)
+        opts = self.options
+        attrs: dict[str, Any] = {
+            "lock_parameter": model.lock_parameter,
+            "delta": model.delta,
+            "gamma": model.gamma,
+            "amplitude_m": body.amplitude_m,
+            "body_length_m": body.length_m,
+            "steps_per_period": opts.steps_per_period,
+            "rhs": opts.rhs,
+            "torque_units": f"N·m for C_L = {opts.drag_coefficient_N_s_per_m2} N·s/m² "
+            "(torques are linear in C_L)",
+        }
+        finite = np.isfinite(x_m)
+        if not finite.all():
+            keep = max(1, int(np.argmin(finite)))
+            return Trajectory(
+                time_s=time_s[:keep],
+                outcome=Outcome.FAILED,
+                reason="rft: the integration diverged (non-finite position)",
+                wavelength_m=body.wavelength_m,
+                period_s=body.period_s,
+                com_m=np.column_stack([x_m[:keep], np.zeros((keep, 2))]),
+                attrs=attrs,
+            )
+        attrs.update(self._localization(time_s, x_m, body))
+        s_modules = body.module_positions_m()
+        fields: dict[str, Any] = {}
+        if "com_m" in channels:
+            fields["com_m"] = np.column_stack([x_m, np.zeros((x_m.size, 2))])
+        if "body_points_m" in channels:
+            y = body.lateral_displacement_m(s_modules, time_s[:, None], wave_phase)
+            x = x_m[:, None] + s_modules
+            fields["body_points_m"] = np.stack([x, y, np.zeros_like(y)], axis=-1)
+        if "joint_angles_rad" in channels:
+            heading = body.heading_rad(s_modules, time_s[:, None], wave_phase)
+            fields["joint_angles_rad"] = heading[:, 1:] - heading[:, :-1]
+        if "joint_torques_Nm" in channels:
+            moments = (
+                bending_moments_quadrature
+                if opts.rhs == "quadrature"
+                else bending_moments_closed_form
+            )
+            fields["joint_torques_Nm"] = moments(
+                model.landscape,
+                body,
+                x_m[None, :],
+                time_s,
+                np.array([wave_phase]),
+                opts.drag_coefficient_N_s_per_m2,
+            )[0]
+        return Trajectory(
+            time_s=time_s,
+            outcome=Outcome.TIME_LIMIT,
+            reason="time_limit",
+            wavelength_m=body.wavelength_m,
+            period_s=body.period_s,
+            attrs=attrs,
+            **fields,
+        )
+
+    def _localization(self, time_s: np.ndarray, x_m: np.ndarray, body: Undulator) -> dict[str, Any]:
+        """Whether and when the localization rule fires on the whole simulated record.
+
+        ``rft_first_localization_s``: first time the net advance over the rule's window falls
+        below its threshold (a backward event or a transient trap), or None.
+        ``rft_localized``: the rule holds over the last window (trapped at the end), or None
+        if the record is shorter than the window.
+        """
+        rule = self.options.localization
+        window_s = rule.window_cycles * body.period_s
+        threshold_m = rule.min_progress_wavelengths * body.wavelength_m
+        if time_s[-1] - time_s[0] < window_s - 1e-9:
+            return {"rft_localized": None, "rft_first_localization_s": None}
+        # The same test as TrappedRule.first_trigger, applied to every sample.
+        past = np.searchsorted(time_s, time_s - window_s, side="right") - 1
+        valid = (time_s - time_s[0] >= window_s - 1e-9) & (past >= 0)
+        stuck = valid & (x_m - x_m[np.clip(past, 0, None)] < threshold_m)
+        first = float(time_s[np.argmax(stuck)]) if stuck.any() else None
+        return {"rft_localized": bool(stuck[-1]), "rft_first_localization_s": first}

@@ -1,0 +1,390 @@
+"""Generalized resistive force theory: a prescribed undulation in a drag-anisotropy landscape.
+
+The model (docs/physics/rft.md derives every formula here and lists the paper's errors):
+
+- Body: a slender filament of length L along x; body coordinate s in [-L/2, L/2] measured from
+  its center X(t), the head at s = +L/2 (body point 0 of the trajectory record), the tail at
+  s = -L/2. Lateral displacement y(s, t) = b sin(k s + omega t + phi0), k = 2 pi / lambda,
+  omega = 2 pi / T: the wave travels from head to tail (toward -x), as in the paper's Methods,
+  Eq. "BodyWaveEqn" (y0 sin 2 pi (x/lambda + omega t)).
+- Medium: Gray-Hancock resistive force density (paper, Methods, Eq. "forceDensity"),
+  f_x = (C_N - C_L) y' ydot - C_L U and f_y = -C_N ydot, to leading order in b, with a uniform
+  longitudinal coefficient C_L and a normal coefficient C_N(x) = xi(x) C_L.
+- Landscape: xi(x) = 1 + sum_j A_j sin(q_j x + psi_j) (paper Eq. 4, corrected: the base term
+  has the boulder spacing a as its period, q = 2 pi / a, the perturbing term a / beta).
+- Dynamics: no net force (overdamped), so the center moves at
+  U = (b^2 k omega / L) int (xi(X + s) - 1) cos^2(k s + omega t + phi0) ds     (paper Eq. 3)
+  which for each landscape term has the closed form below (`velocity_coefficients`).
+
+Every function takes SI units; arrays broadcast over trials.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Gauss-Legendre nodes per quadrature panel; panels are at most a quarter of the shortest
+#: wavelength in the integrand long, where 16 nodes integrate it to round-off.
+NODES_PER_PANEL = 16
+
+
+@dataclasses.dataclass(frozen=True)
+class Landscape:
+    """xi(x) = 1 + sum_j A_j sin(q_j x + psi_j): the drag anisotropy C_N / C_L along the channel.
+
+    Attributes:
+        amplitudes: (J,) A_j [-] (Delta for the base lattice, Gamma for the perturbing one).
+        wavenumbers_per_m: (J,) q_j [1/m].
+        phases_rad: (J,) psi_j [rad].
+    """
+
+    amplitudes: FloatArray
+    wavenumbers_per_m: FloatArray
+    phases_rad: FloatArray
+
+    @classmethod
+    def from_terms(cls, terms: list[tuple[float, float, float]]) -> Landscape:
+        """From (amplitude, wavenumber [1/m], phase [rad]) triples; zero amplitudes are dropped."""
+        kept = [term for term in terms if term[0] != 0.0]
+        columns = np.array(kept, dtype=float).reshape(-1, 3).T
+        return cls(columns[0].copy(), columns[1].copy(), columns[2].copy())
+
+    @property
+    def n_terms(self) -> int:
+        """Number of sinusoidal terms J."""
+        return int(self.amplitudes.shape[0])
+
+    def xi(self, x_m: Any) -> FloatArray:
+        """The anisotropy xi [-] at positions `x_m` [m] (any shape)."""
+        x = np.asarray(x_m, dtype=float)[..., None]
+        return 1.0 + np.sum(
+            self.amplitudes * np.sin(self.wavenumbers_per_m * x + self.phases_rad), -1
+        )
+
+    def dxi_dx(self, x_m: Any) -> FloatArray:
+        """The gradient d xi / dx [1/m] at positions `x_m` [m]."""
+        x = np.asarray(x_m, dtype=float)[..., None]
+        q = self.wavenumbers_per_m
+        return np.sum(self.amplitudes * q * np.cos(q * x + self.phases_rad), -1)
+
+
+@dataclasses.dataclass(frozen=True)
+class Undulator:
+    """The prescribed gait and the body of the RFT filament.
+
+    Attributes:
+        amplitude_m: lateral amplitude b [m].
+        wavelength_m: body wavelength lambda [m].
+        period_s: undulation period T [s].
+        length_m: body length L [m].
+        n_joints: N, the robot's joint count: the body is sampled at N+1 module centers and
+            the bending moment at the N joints between them.
+    """
+
+    amplitude_m: float
+    wavelength_m: float
+    period_s: float
+    length_m: float
+    n_joints: int
+
+    @property
+    def k_per_m(self) -> float:
+        """Body wavenumber k = 2 pi / lambda [1/m]."""
+        return 2.0 * math.pi / self.wavelength_m
+
+    @property
+    def omega_rad_s(self) -> float:
+        """Angular frequency omega = 2 pi / T [rad/s]."""
+        return 2.0 * math.pi / self.period_s
+
+    def module_positions_m(self) -> FloatArray:
+        """(N+1,) body coordinate s of each module center, head first [m].
+
+        The body is cut into N+1 equal modules; module j's center is L/2 - (j + 1/2) L/(N+1).
+        """
+        n_modules = self.n_joints + 1
+        return self.length_m / 2.0 - (np.arange(n_modules) + 0.5) * self.length_m / n_modules
+
+    def joint_positions_m(self) -> FloatArray:
+        """(N,) body coordinate s of joint m = 1..N, between modules m-1 and m [m]."""
+        n_modules = self.n_joints + 1
+        return self.length_m / 2.0 - np.arange(1, n_modules) * self.length_m / n_modules
+
+    def lateral_displacement_m(self, s_m: Any, t_s: Any, wave_phase_rad: Any) -> FloatArray:
+        """y(s, t) = b sin(k s + omega t + phi0) [m] (broadcasting)."""
+        return self.amplitude_m * np.sin(
+            self.k_per_m * s_m + self.omega_rad_s * t_s + wave_phase_rad
+        )
+
+    def heading_rad(self, s_m: Any, t_s: Any, wave_phase_rad: Any) -> FloatArray:
+        """Tangent angle of the centerline, arctan(dy/ds), toward the head [rad]."""
+        slope = self.amplitude_m * self.k_per_m
+        return np.arctan(
+            slope * np.cos(self.k_per_m * s_m + self.omega_rad_s * t_s + wave_phase_rad)
+        )
+
+
+def segment_integral(wavenumber_per_m: Any, length_m: float) -> FloatArray:
+    """S(kappa) = int_{-L/2}^{L/2} cos(kappa s) ds = L sinc(kappa L / 2 pi) [m].
+
+    The odd part of sin(alpha + kappa s) integrates to zero over the symmetric body, so
+    int sin(alpha + kappa s) ds = sin(alpha) S(kappa): the whole closed form rests on this.
+    """
+    kappa = np.asarray(wavenumber_per_m, dtype=float)
+    return length_m * np.sinc(kappa * length_m / (2.0 * math.pi))
+
+
+@dataclasses.dataclass(frozen=True)
+class VelocityCoefficients:
+    """The closed form of paper Eq. 3, term by term of the landscape.
+
+    U = sum_j [P_j sin z_j + Q_j sin(z_j + tau) + R_j sin(z_j - tau)], z_j = q_j X + psi_j,
+    tau = 2 omega t + 2 phi0. With c = b^2 k omega / L: P_j = c A_j S(q_j) / 2,
+    Q_j = c A_j S(q_j + 2k) / 4, R_j = c A_j S(q_j - 2k) / 4 (`segment_integral`). Written
+    with G = Q + R and H = Q - R: U = sum_j [sin z_j (P_j + G_j cos tau) + cos z_j H_j sin tau].
+
+    Attributes:
+        q_per_m, psi_rad: (J,) the landscape's wavenumbers [1/m] and phases [rad].
+        p_m_s, g_m_s, h_m_s: (J,) P, G, H [m/s].
+        tau_rate_rad_s: d tau / dt = 2 omega [rad/s].
+    """
+
+    q_per_m: FloatArray
+    psi_rad: FloatArray
+    p_m_s: FloatArray
+    g_m_s: FloatArray
+    h_m_s: FloatArray
+    tau_rate_rad_s: float
+
+
+def velocity_coefficients(landscape: Landscape, body: Undulator) -> VelocityCoefficients:
+    """The closed-form coefficients of the center-of-mass velocity (see `VelocityCoefficients`)."""
+    k, omega, length = body.k_per_m, body.omega_rad_s, body.length_m
+    c = body.amplitude_m**2 * k * omega / length
+    a, q = landscape.amplitudes, landscape.wavenumbers_per_m
+    p = c * a * segment_integral(q, length) / 2.0
+    q_plus = c * a * segment_integral(q + 2.0 * k, length) / 4.0
+    q_minus = c * a * segment_integral(q - 2.0 * k, length) / 4.0
+    return VelocityCoefficients(
+        q_per_m=q.copy(),
+        psi_rad=landscape.phases_rad.copy(),
+        p_m_s=p,
+        g_m_s=q_plus + q_minus,
+        h_m_s=q_plus - q_minus,
+        tau_rate_rad_s=2.0 * omega,
+    )
+
+
+def _tau(coefficients: VelocityCoefficients, t_s: Any, wave_phase_rad: Any) -> FloatArray:
+    return coefficients.tau_rate_rad_s * np.asarray(t_s, dtype=float) + 2.0 * np.asarray(
+        wave_phase_rad, dtype=float
+    )
+
+
+def velocity_closed_form(
+    coefficients: VelocityCoefficients, x_m: Any, t_s: Any, wave_phase_rad: Any
+) -> FloatArray:
+    """U(X, t) [m/s], the closed form of paper Eq. 3 (broadcasting over X, t, phi0)."""
+    c = coefficients
+    tau = _tau(c, t_s, wave_phase_rad)[..., None]
+    z = c.q_per_m * np.asarray(x_m, dtype=float)[..., None] + c.psi_rad
+    terms = np.sin(z) * (c.p_m_s + c.g_m_s * np.cos(tau)) + np.cos(z) * c.h_m_s * np.sin(tau)
+    return np.sum(terms, -1)
+
+
+def acceleration_closed_form(
+    coefficients: VelocityCoefficients, x_m: Any, t_s: Any, wave_phase_rad: Any
+) -> FloatArray:
+    """dU/dt along a trajectory, dU/dt = dU/dt|_X + dU/dX U [m/s^2] (for interpolation)."""
+    c = coefficients
+    tau = _tau(c, t_s, wave_phase_rad)[..., None]
+    x = np.asarray(x_m, dtype=float)
+    z = c.q_per_m * x[..., None] + c.psi_rad
+    s, co, ct, st = np.sin(z), np.cos(z), np.cos(tau), np.sin(tau)
+    u = np.sum(s * (c.p_m_s + c.g_m_s * ct) + co * c.h_m_s * st, -1)
+    du_dx = np.sum(c.q_per_m * (co * (c.p_m_s + c.g_m_s * ct) - s * c.h_m_s * st), -1)
+    du_dt = c.tau_rate_rad_s * np.sum(-s * c.g_m_s * st + co * c.h_m_s * ct, -1)
+    return du_dt + du_dx * u
+
+
+def _gauss_legendre(lo: Any, hi: Any, max_wavenumber_per_m: float) -> tuple[FloatArray, FloatArray]:
+    """Composite Gauss-Legendre nodes and weights on [lo, hi] (lo may be an array).
+
+    Returns nodes and weights of shape lo.shape + (n,): panels no longer than a quarter of the
+    shortest wavelength 2 pi / max_wavenumber, NODES_PER_PANEL nodes each.
+    """
+    lo_a, hi_a = np.broadcast_arrays(np.asarray(lo, float), np.asarray(hi, float))
+    span = float(np.max(hi_a - lo_a)) if lo_a.size else 0.0
+    panel = 0.5 * math.pi / max(max_wavenumber_per_m, 1e-12)
+    n_panels = max(2, math.ceil(span / panel))
+    x, w = np.polynomial.legendre.leggauss(NODES_PER_PANEL)
+    edges = np.linspace(0.0, 1.0, n_panels + 1)
+    unit = (
+        (edges[:-1, None] + edges[1:, None]) / 2 + (edges[1:, None] - edges[:-1, None]) / 2 * x
+    ).ravel()
+    unit_w = ((edges[1:, None] - edges[:-1, None]) / 2 * w).ravel()
+    width = (hi_a - lo_a)[..., None]
+    return lo_a[..., None] + width * unit, width * unit_w
+
+
+def _integrand_wavenumber(landscape: Landscape, body: Undulator) -> float:
+    q_max = float(np.max(np.abs(landscape.wavenumbers_per_m))) if landscape.n_terms else 0.0
+    return q_max + 2.0 * body.k_per_m
+
+
+def velocity_quadrature(
+    landscape: Landscape, body: Undulator, x_m: Any, t_s: Any, wave_phase_rad: Any
+) -> FloatArray:
+    """U(X, t) [m/s] by Gauss-Legendre quadrature of paper Eq. 3 (the independent check)."""
+    s, w = _gauss_legendre(
+        -body.length_m / 2, body.length_m / 2, _integrand_wavenumber(landscape, body)
+    )
+    x = np.asarray(x_m, dtype=float)[..., None]
+    t = np.asarray(t_s, dtype=float)[..., None]
+    phase = np.asarray(wave_phase_rad, dtype=float)[..., None]
+    k, omega = body.k_per_m, body.omega_rad_s
+    integrand = (landscape.xi(x + s) - 1.0) * np.cos(k * s + omega * t + phase) ** 2
+    return body.amplitude_m**2 * k * omega / body.length_m * np.sum(w * integrand, -1)
+
+
+def acceleration_quadrature(
+    landscape: Landscape, body: Undulator, x_m: Any, t_s: Any, wave_phase_rad: Any
+) -> FloatArray:
+    """dU/dt along a trajectory [m/s^2] by quadrature of the derivatives of paper Eq. 3."""
+    s, w = _gauss_legendre(
+        -body.length_m / 2, body.length_m / 2, _integrand_wavenumber(landscape, body)
+    )
+    x = np.asarray(x_m, dtype=float)[..., None]
+    t = np.asarray(t_s, dtype=float)[..., None]
+    phase = np.asarray(wave_phase_rad, dtype=float)[..., None]
+    k, omega = body.k_per_m, body.omega_rad_s
+    theta = k * s + omega * t + phase
+    scale = body.amplitude_m**2 * k * omega / body.length_m
+    u = scale * np.sum(w * (landscape.xi(x + s) - 1.0) * np.cos(theta) ** 2, -1)
+    du_dx = scale * np.sum(w * landscape.dxi_dx(x + s) * np.cos(theta) ** 2, -1)
+    du_dt = scale * np.sum(w * (landscape.xi(x + s) - 1.0) * (-omega) * np.sin(2.0 * theta), -1)
+    return du_dt + du_dx * u
+
+
+def lock_parameter(landscape: Landscape, body: Undulator, base_spacing_m: float) -> float:
+    """The lock parameter epsilon = k |R_b| / omega of the base term q_b = 2 pi / a.
+
+    The undulator phase-locks at V = lambda / T iff epsilon >= 1 (Gamma = 0, a = lambda/2,
+    L a multiple of lambda/2). For L = lambda this is pi^2 b^2 Delta / lambda^2
+    (docs/physics/rft.md, "Phase locking"). Returns 0 if the landscape has no base term.
+    """
+    q_b = 2.0 * math.pi / base_spacing_m
+    base = np.isclose(landscape.wavenumbers_per_m, q_b, rtol=1e-12, atol=0.0)
+    if not np.any(base):
+        return 0.0
+    c = velocity_coefficients(
+        Landscape(
+            landscape.amplitudes[base],
+            landscape.wavenumbers_per_m[base],
+            landscape.phases_rad[base],
+        ),
+        body,
+    )
+    r_b = (c.g_m_s - c.h_m_s) / 2.0
+    return float(np.max(np.abs(r_b)) * body.k_per_m / body.omega_rad_s)
+
+
+def _moment_kernel(z: FloatArray) -> NDArray[np.complex128]:
+    """g(z) = int_0^1 v exp(i z v) dv, with its power series where z is small."""
+    z = np.asarray(z, dtype=float)
+    out = np.empty(z.shape, dtype=complex)
+    small = np.abs(z) < 0.25
+    zs = z[small]
+    series = np.zeros(zs.shape, dtype=complex)
+    term = np.ones(zs.shape, dtype=complex)
+    for n in range(18):  # (iz)^n / (n! (n+2)); |z| < 1/4 leaves < 1e-20 after 18 terms
+        series += term / (n + 2)
+        term = term * (1j * zs) / (n + 1)
+    out[small] = series
+    zl = z[~small]
+    out[~small] = (np.exp(1j * zl) * (1.0 - 1j * zl) - 1.0) / zl**2
+    return out
+
+
+def _head_moment_integrals(
+    wavenumber_per_m: Any, joint_s_m: FloatArray, length_m: float
+) -> NDArray[np.complex128]:
+    """I(kappa, s_m) = int_{s_m}^{L/2} (s - s_m) exp(i kappa s) ds, shape kappa.shape + (N,)."""
+    kappa = np.asarray(wavenumber_per_m, dtype=float)[..., None]
+    arm = length_m / 2.0 - joint_s_m
+    return np.exp(1j * kappa * joint_s_m) * arm**2 * _moment_kernel(kappa * arm)
+
+
+def bending_moments_closed_form(
+    landscape: Landscape,
+    body: Undulator,
+    x_m: Any,
+    t_s: Any,
+    wave_phase_rad: Any,
+    drag_coefficient_N_s_per_m2: float,
+) -> FloatArray:
+    """Joint torques tau_m = -C_L int_{s_m}^{L/2} (s - s_m) xi(X + s) ydot(s, t) ds [N·m].
+
+    The moment about joint m of the lateral resistive force f_y = -C_N ydot on the head-side
+    part of the body, which the joint must supply to keep the prescribed shape (overdamped
+    balance of that part; docs/physics/rft.md, "Head torque"). Positive tau_m turns the
+    tail-side module counterclockwise (+z) relative to the head side, i.e. drives alpha_m up.
+
+    Args:
+        landscape: the drag landscape xi.
+        body: the undulator.
+        x_m: center positions X [m], shape (..., T).
+        t_s: (T,) sample times [s].
+        wave_phase_rad: phi0 [rad], shape x_m.shape[:-1] (one per trajectory).
+        drag_coefficient_N_s_per_m2: C_L [N·s/m²]; the torques are linear in it.
+
+    Returns:
+        shape x_m.shape + (N,), column 0 the joint nearest the head.
+    """
+    k, omega = body.k_per_m, body.omega_rad_s
+    joints = body.joint_positions_m()
+    x = np.asarray(x_m, dtype=float)
+    phase = np.asarray(wave_phase_rad, dtype=float)[..., None]
+    u = np.exp(1j * (omega * np.asarray(t_s, dtype=float) + phase))
+    u = np.broadcast_to(u, x.shape)[..., None]
+    total = np.real(u * _head_moment_integrals(k, joints, body.length_m))
+    for a_j, q_j, psi_j in zip(
+        landscape.amplitudes, landscape.wavenumbers_per_m, landscape.phases_rad, strict=True
+    ):
+        v = np.exp(1j * (q_j * x + psi_j))[..., None]
+        plus = _head_moment_integrals(q_j + k, joints, body.length_m)
+        minus = _head_moment_integrals(q_j - k, joints, body.length_m)
+        total = total + 0.5 * a_j * np.imag(v * u * plus + v * np.conj(u) * minus)
+    return -drag_coefficient_N_s_per_m2 * body.amplitude_m * omega * total
+
+
+def bending_moments_quadrature(
+    landscape: Landscape,
+    body: Undulator,
+    x_m: Any,
+    t_s: Any,
+    wave_phase_rad: Any,
+    drag_coefficient_N_s_per_m2: float,
+) -> FloatArray:
+    """The same joint torques as `bending_moments_closed_form`, by quadrature [N·m]."""
+    joints = body.joint_positions_m()
+    s, w = _gauss_legendre(
+        joints, np.full_like(joints, body.length_m / 2), _integrand_wavenumber(landscape, body)
+    )
+    x = np.asarray(x_m, dtype=float)[..., None, None]
+    t = np.asarray(t_s, dtype=float)[:, None, None]
+    phase = np.asarray(wave_phase_rad, dtype=float)[..., None, None, None]
+    ydot = (
+        body.amplitude_m
+        * body.omega_rad_s
+        * np.cos(body.k_per_m * s + body.omega_rad_s * t + phase)
+    )
+    integrand = (s - joints[:, None]) * landscape.xi(x + s) * ydot
+    return -drag_coefficient_N_s_per_m2 * np.sum(w * integrand, -1)
