@@ -14,18 +14,24 @@ steadier figure), the per-trial cost and the spread.
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import statistics
-import time
-from collections.abc import Iterator
-from pathlib import Path
+import os
 
-import numpy as np
+# One core: a multithreaded BLAS would add threads (and contention) the figure must not count.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
-from undulate import Outcome, Trajectory, load_scenario
-from undulate.metrics import build_tables, metric_plugins
-from undulate.scenario import configurations
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Iterator  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from undulate import Outcome, Trajectory, load_scenario  # noqa: E402
+from undulate.metrics import build_tables, metric_plugins  # noqa: E402
+from undulate.scenario import configurations  # noqa: E402
 
 RATE_HZ = 500.0
 PERIOD_S = 2.0

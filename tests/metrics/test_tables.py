@@ -113,7 +113,7 @@ def test_missing_channels_make_their_metrics_nan_with_reasons():
         t, angles=True, period_s=math.nan, wavelength_m=math.nan
     )  # a servo log
     row = trial_metrics(joints_only, plugins={})
-    assert row["period_source"] == "joint_angles"
+    assert row["period_source"] == "commanded_angles"
     assert row["tracking_rms_error_rad"] > 0 and row["gait_frequency_Hz"] == pytest.approx(
         0.5, rel=3e-3
     )

@@ -29,9 +29,11 @@ def test_nan_period_is_estimated_from_the_joint_angles():
     t = times(10)
     record = trajectory(t, t / 2.0, angles=True, period_s=math.nan)
     period, source = gait_period(record)
-    assert source == "joint_angles" and period == pytest.approx(2.0, rel=2e-3)
+    assert source == "commanded_angles" and period == pytest.approx(2.0, rel=2e-3)
     row = trial_metrics(record, plugins={})
-    assert row["period_source"] == "joint_angles"
+    assert row["period_source"] == "commanded_angles"
+    record.commanded_angles_rad = None  # a log of achieved angles only
+    assert gait_period(record)[1] == "joint_angles"
     assert row["D_per_period_lambda"] == pytest.approx(1.0, rel=3e-3)
 
 

@@ -14,6 +14,9 @@ from undulate.trajectory import FloatArray
 
 #: Relative spread of sample intervals below which a record counts as uniformly sampled.
 UNIFORM_TOLERANCE = 1e-3
+#: Rate [Hz] joint angles are block-averaged down to before their slow (gait) frequencies are
+#: analysed: gaits are below a few Hz, and a 25x smaller array keeps the per-trial cost low.
+ANALYSIS_RATE_HZ = 20.0
 
 
 class MetricUndefined(ValueError):
@@ -62,6 +65,26 @@ def uniform_samples(time_s: FloatArray, values: FloatArray) -> tuple[float, Floa
     flat = values.reshape(values.shape[0], -1)
     resampled = np.column_stack([np.interp(grid, time_s, column) for column in flat.T])
     return dt_s, resampled.reshape((n,) + values.shape[1:])
+
+
+def hann(n: int) -> FloatArray:
+    """(n,) periodic Hann window (scipy's "hann"): exact bins for a whole number of periods."""
+    return 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+
+
+def block_average(dt_s: float, values: FloatArray, rate_Hz: float) -> tuple[float, FloatArray]:
+    """Means of consecutive blocks of samples (T, ...) `dt_s` apart, about `rate_Hz` a second.
+
+    Returns (block interval [s], (T // block, ...) means). The same boxcar filter applied to two
+    signals leaves the phase between them unchanged, and it attenuates a frequency f by only
+    sinc(f / rate): well below the rate, frequencies and lags survive it exactly.
+    """
+    block = max(1, int(1.0 / (rate_Hz * dt_s)))
+    n = values.shape[0] // block
+    if block == 1:
+        return dt_s, values[:n]
+    starts = np.arange(0, n * block, block)
+    return dt_s * block, np.add.reduceat(values[: n * block], starts, axis=0) / block
 
 
 def typical_interval(time: FloatArray) -> float:

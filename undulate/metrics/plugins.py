@@ -11,6 +11,7 @@ whose keys become `name__key`. Register one with the entry-point group `undulate
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Protocol
 
@@ -39,9 +40,11 @@ def body_excursion(trajectory: Trajectory) -> dict[str, Scalar]:
     trajectory.require("body_points_m")
     assert trajectory.body_points_m is not None
     points = np.asarray(trajectory.body_points_m, dtype=float)
-    height = float(np.fmax.reduce(points[:, :, 2], axis=None))  # fmax skips NaN samples
-    lateral = float(np.fmax.reduce(np.abs(points[:, :, 1]), axis=None))
-    if not (np.isfinite(height) and np.isfinite(lateral)):
+    height, lateral = float(points[:, :, 2].max()), float(np.abs(points[:, :, 1]).max())
+    if not np.isfinite(height + lateral):  # some sample is NaN: skip the missing ones
+        height = float(np.fmax.reduce(points[:, :, 2], axis=None))
+        lateral = float(np.fmax.reduce(np.abs(points[:, :, 1]), axis=None))
+    if not np.isfinite(height + lateral):
         raise MetricUndefined("no finite body point")
     return {"max_height_m": height, "max_lateral_m": lateral}
 
@@ -54,14 +57,15 @@ def torque_load(trajectory: Trajectory) -> dict[str, Scalar]:
     trajectory.require("joint_torques_Nm")
     assert trajectory.joint_torques_Nm is not None
     torque = np.asarray(trajectory.joint_torques_Nm, dtype=float)
-    squared = torque**2
-    finite = np.isfinite(squared)
-    count = int(np.count_nonzero(finite))
-    if count == 0:
-        raise MetricUndefined("no finite torque sample")
-    peak = np.fmax.reduce(squared, axis=0)  # per joint, NaN samples skipped
-    return {
-        "rms_Nm": float(np.sqrt(np.sum(squared, where=finite) / count)),
-        "peak_Nm": float(np.sqrt(np.nanmax(peak))),
-        "peak_joint": int(np.nanargmax(peak)) + 1,
-    }
+    flat = torque.ravel()
+    total = float(np.dot(flat, flat))
+    if np.isfinite(total):
+        rms, peak = math.sqrt(total / flat.size), np.abs(torque).max(axis=0)
+    else:  # skip the NaN samples
+        finite = np.isfinite(torque)
+        if not finite.any():
+            raise MetricUndefined("no finite torque sample")
+        rms = math.sqrt(float(np.mean(torque[finite] ** 2)))
+        peak = np.fmax.reduce(np.abs(torque), axis=0)
+    joint = int(np.nanargmax(peak))
+    return {"rms_Nm": rms, "peak_Nm": float(peak[joint]), "peak_joint": joint + 1}

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from undulate.metrics.base import MetricUndefined, longest_finite_run, uniform_samples
+from undulate.metrics.base import MetricUndefined, hann, longest_finite_run, uniform_samples
 from undulate.metrics.timebase import gait_period
 from undulate.trajectory import FloatArray, Trajectory
 
@@ -119,7 +119,7 @@ def welch_density(
     window in Python, which dominated the per-trial cost.
     Returns (frequencies [Hz], PSD [x²/Hz]).
     """
-    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    window = hann(nperseg)
     frames = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step]
     frames = (frames - frames.mean(axis=1, keepdims=True)) * window
     power = (np.abs(np.fft.rfft(frames, axis=1)) ** 2).mean(axis=0)

@@ -12,11 +12,16 @@ import math
 import numpy as np
 from scipy import fft
 
-from undulate.metrics.base import MetricUndefined, longest_finite_run, uniform_samples
+from undulate.metrics.base import (
+    ANALYSIS_RATE_HZ,
+    MetricUndefined,
+    block_average,
+    hann,
+    longest_finite_run,
+    uniform_samples,
+)
 from undulate.trajectory import FloatArray, Trajectory
 
-#: Effective sample rate the joint angles are block-averaged down to for the gait frequency [Hz].
-FREQUENCY_ANALYSIS_RATE_HZ = 20.0
 #: Zero-padding factor of the gait-frequency periodogram (finer peak location).
 FREQUENCY_ZERO_PADDING = 8
 
@@ -35,16 +40,13 @@ def gait_frequency_Hz(time_s: FloatArray, angles_rad: FloatArray) -> float:
     run = longest_finite_run(angles)
     if run.stop - run.start < 8:
         raise MetricUndefined("fewer than 8 consecutive finite joint-angle samples")
-    dt_s, x = uniform_samples(time_s[run], angles[run])
-    block = max(1, int(1.0 / (FREQUENCY_ANALYSIS_RATE_HZ * dt_s)))
-    n = x.shape[0] // block
-    x = np.add.reduceat(x[: n * block], np.arange(0, n * block, block), axis=0).T / block  # (N, n)
-    dt_s *= block
+    dt_s, x = block_average(*uniform_samples(time_s[run], angles[run]), ANALYSIS_RATE_HZ)
+    x = x.T  # (N, n)
+    n = x.shape[1]
     duration_s = n * dt_s
     x = x - x.mean(axis=1, keepdims=True)
     nfft = fft.next_fast_len(FREQUENCY_ZERO_PADDING * n, real=True)
-    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
-    power = (np.abs(np.fft.rfft(x * window, n=nfft, axis=1)) ** 2).sum(axis=0)
+    power = (np.abs(np.fft.rfft(x * hann(n), n=nfft, axis=1)) ** 2).sum(axis=0)
     freqs = np.fft.rfftfreq(nfft, dt_s)
     allowed = freqs >= 2.0 / duration_s
     if not np.any(power[allowed] > 0):
@@ -64,15 +66,16 @@ def gait_frequency_Hz(time_s: FloatArray, angles_rad: FloatArray) -> float:
 
 
 def gait_period(trajectory: Trajectory) -> tuple[float, str]:
-    """The gait period [s] and its source: "record", "joint_angles" or "commanded_angles".
+    """The gait period [s] and its source: "record", "commanded_angles" or "joint_angles".
 
     The record's `period_s` when finite and positive; otherwise the inverse of the frequency
-    the achieved joint angles show (the commanded ones if only those exist).
+    the commanded joint angles show (the gait itself: achieved angles add tracking error and
+    contact disturbances), or the achieved ones if the log has no command.
     """
     period = float(trajectory.period_s)
     if math.isfinite(period) and period > 0:
         return period, "record"
-    for name in ("joint_angles_rad", "commanded_angles_rad"):
+    for name in ("commanded_angles_rad", "joint_angles_rad"):
         angles = getattr(trajectory, name)
         if angles is not None:
             return 1.0 / gait_frequency_Hz(trajectory.time_s, angles), name.removesuffix("_rad")

@@ -11,7 +11,14 @@ import math
 
 import numpy as np
 
-from undulate.metrics.base import MetricUndefined, longest_finite_run, uniform_samples
+from undulate.metrics.base import (
+    ANALYSIS_RATE_HZ,
+    MetricUndefined,
+    block_average,
+    hann,
+    longest_finite_run,
+    uniform_samples,
+)
 from undulate.trajectory import FloatArray, Trajectory
 
 
@@ -36,9 +43,11 @@ def joint_tracking(
 
     The lag is the phase of the joint-summed cross spectrum at the gait frequency f,
     arg(sum_j C_j conj(A_j)) / (2 pi f), with C_j, A_j the Hann-windowed Fourier coefficients
-    at f of joint j's command and achieved angle over the longest gap-free stretch. For a
-    periodic gait it is the time shift of the fundamental, exact to round-off and cheaper than a
-    cross-correlation; joints weigh by their power, so near-still joints do not add noise.
+    at f of joint j's command and achieved angle over the longest gap-free stretch, both
+    block-averaged to about 20 Hz first (the same filter on both leaves their phase difference
+    unchanged). For a periodic gait it is the time shift of the fundamental, far below the sample
+    interval and cheaper than a cross-correlation; joints weigh by their power, so near-still
+    joints do not add noise.
     """
     commanded = np.asarray(commanded_rad, dtype=float)
     achieved = np.asarray(achieved_rad, dtype=float)
@@ -46,29 +55,32 @@ def joint_tracking(
         raise ValueError(
             f"commanded {commanded.shape} and achieved {achieved.shape} angles differ in shape"
         )
-    squared = (commanded - achieved) ** 2
-    finite = np.isfinite(squared)
-    count = int(np.count_nonzero(finite))
-    if count == 0:
-        raise MetricUndefined("no sample has both a commanded and an achieved angle")
-    rms = math.sqrt(float(np.sum(squared, where=finite)) / count)
+    error = (commanded - achieved).ravel()
+    total = float(np.dot(error, error))
+    complete = math.isfinite(total)
+    if not complete:  # skip samples without both angles
+        error = error[np.isfinite(error)]
+        if error.size == 0:
+            raise MetricUndefined("no sample has both a commanded and an achieved angle")
+        total = float(np.dot(error, error))
+    rms = math.sqrt(total / error.size)
     lag = math.nan
-    if count == squared.size:
+    if complete:
         run = slice(0, commanded.shape[0])
     else:
         run = longest_finite_run(np.concatenate([commanded, achieved], axis=1))
     if math.isfinite(frequency_Hz) and frequency_Hz > 0 and run.stop - run.start >= 2:
-        dt_s, c = uniform_samples(time_s[run], commanded[run])
-        _, a = uniform_samples(time_s[run], achieved[run])
+        rate_Hz = max(ANALYSIS_RATE_HZ, 8.0 * frequency_Hz)
+        dt_s, c = block_average(*uniform_samples(time_s[run], commanded[run]), rate_Hz)
+        _, a = block_average(*uniform_samples(time_s[run], achieved[run]), rate_Hz)
         n = c.shape[0]
         phase = 2.0 * np.pi * frequency_Hz * dt_s * np.arange(n)
-        window = np.hanning(n)
+        window = hann(n)
         basis = np.stack([window * np.cos(phase), -window * np.sin(phase)])  # (2, n)
-        total = basis.sum(axis=1)
 
         def coefficients(angles: FloatArray) -> FloatArray:
-            """(N,) Fourier coefficients at f of the mean-removed angles, without copying them."""
-            projected = basis @ angles - np.outer(total, angles.mean(axis=0))
+            """(N,) Hann-windowed Fourier coefficients at f of the mean-removed angles."""
+            projected = basis @ (angles - angles.mean(axis=0))
             return projected[0] + 1j * projected[1]
 
         cross = np.sum(coefficients(c) * np.conj(coefficients(a)))
