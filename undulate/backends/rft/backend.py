@@ -241,7 +241,8 @@ class RFTBackend(Backend):
                 attrs=attrs,
             )
         attrs.update(self._localization(time_s, x_m, body))
-        s_modules = body.module_positions_m()
+        robot = config.scenario.robot
+        s_modules = body.modules_on_wave_m(time_s, wave_phase, robot.link_pitch_m, robot.n_modules)
         fields: dict[str, Any] = {}
         if "com_m" in channels:
             fields["com_m"] = np.column_stack([x_m, np.zeros((x_m.size, 2))])

@@ -84,8 +84,8 @@ class Undulator:
         wavelength_m: body wavelength lambda [m].
         period_s: undulation period T [s].
         length_m: body length L [m].
-        n_joints: N, the robot's joint count: the body is sampled at N+1 module centers and
-            the bending moment at the N joints between them.
+        n_joints: N, the robot's joint count: the bending moment is computed at N joints
+            that cut the filament into N+1 equal segments.
     """
 
     amplitude_m: float
@@ -104,18 +104,45 @@ class Undulator:
         """Angular frequency omega = 2 pi / T [rad/s]."""
         return 2.0 * math.pi / self.period_s
 
-    def module_positions_m(self) -> FloatArray:
-        """(N+1,) body coordinate s of each module center, head first [m].
+    def joint_positions_m(self) -> FloatArray:
+        """(N,) body coordinate s of the filament's joint m = 1..N [m], head first.
 
-        The body is cut into N+1 equal modules; module j's center is L/2 - (j + 1/2) L/(N+1).
+        The filament is cut into N+1 equal segments; joint m is the boundary
+        s_m = L/2 - m L/(N+1) between segments m-1 and m.
         """
         n_modules = self.n_joints + 1
-        return self.length_m / 2.0 - (np.arange(n_modules) + 0.5) * self.length_m / n_modules
-
-    def joint_positions_m(self) -> FloatArray:
-        """(N,) body coordinate s of joint m = 1..N, between modules m-1 and m [m]."""
-        n_modules = self.n_joints + 1
         return self.length_m / 2.0 - np.arange(1, n_modules) * self.length_m / n_modules
+
+    def modules_on_wave_m(
+        self, t_s: FloatArray, wave_phase_rad: float, pitch_m: float, n_modules: int
+    ) -> FloatArray:
+        """(T, n_modules) body coordinates s of a chain of modules laid along the wave.
+
+        The robot's module centers, `pitch_m` apart in arc length along y(s, t) and centered
+        (in arc length) on the body center, head first: module j sits at arc length
+        ((n_modules - 1)/2 - j) pitch. For viewers, which draw the robot's modules at their
+        true spacing; the filament of length L itself need not be as long as the chain.
+        """
+        k = self.k_per_m
+        stiffness = (self.amplitude_m * k) ** 2
+        # Arc length in the wave phase u = k s + theta: sigma = (E(u) - E(theta)) / k with
+        # E(u) = int_0^u sqrt(1 + (b k)^2 cos^2 u') du', tabulated over one period.
+        u_tab = np.linspace(0.0, 2.0 * math.pi, 8193)
+        mid = np.sqrt(1.0 + stiffness * np.cos(0.5 * (u_tab[1:] + u_tab[:-1])) ** 2)
+        e_tab = np.concatenate([[0.0], np.cumsum(mid * np.diff(u_tab))])
+        period = e_tab[-1]
+
+        def arc(u: FloatArray) -> FloatArray:
+            turns = np.floor(u / (2.0 * math.pi))
+            return turns * period + np.interp(u - 2.0 * math.pi * turns, u_tab, e_tab)
+
+        def phase_at(e: FloatArray) -> FloatArray:
+            turns = np.floor(e / period)
+            return 2.0 * math.pi * turns + np.interp(e - turns * period, e_tab, u_tab)
+
+        theta = self.omega_rad_s * np.asarray(t_s, dtype=float)[:, None] + wave_phase_rad
+        sigma = ((n_modules - 1) / 2.0 - np.arange(n_modules)) * pitch_m
+        return (phase_at(arc(theta) + k * sigma) - theta) / k
 
     def lateral_displacement_m(self, s_m: Any, t_s: Any, wave_phase_rad: Any) -> FloatArray:
         """y(s, t) = b sin(k s + omega t + phi0) [m] (broadcasting)."""
