@@ -354,12 +354,16 @@ def _animate_com(
 
 
 def _record(meshcat: Any, fps: float, frame_times: NDArray[np.floating], set_frame: Any) -> None:
-    """Record one call of `set_frame(frame_index, time_s)` per frame, then publish, looping."""
+    """Record one call of `set_frame(frame_index, time_in_recording_s)` per frame; publish, looping.
+
+    The recording files an event under frame floor(time * fps); frame k is given the time
+    (k + 1/2) / fps, so rounding can never file two frames under one number and skip one.
+    """
     from pydrake.geometry import MeshcatAnimation
 
     meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
-    for frame, time_s in enumerate(frame_times):
-        set_frame(frame, float(time_s))
+    for frame in range(len(frame_times)):
+        set_frame(frame, (frame + 0.5) / fps)
     meshcat.StopRecording()
     animation = meshcat.get_mutable_recording()
     animation.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)
