@@ -26,3 +26,16 @@ def joint_log_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
         return synthetic_trajectory(config, trial, positions=False)
 
     return write_run(tmp_path_factory.mktemp("joints") / "run", scenario_data([0.0, 1.0], 3), make)
+
+
+@pytest.fixture(scope="session")
+def rft_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The RFT backend itself on the golden drag landscape, periodic and strongly perturbed."""
+    from undulate.backends.rft import RFTBackend
+    from undulate.scenario import read_yaml
+
+    data = read_yaml(Path(__file__).parents[2] / "scenarios" / "rft_golden.yaml")
+    data["trials"]["count"] = 3
+    data["gait"]["cycles"] = 4
+    data["sweep"]["axes"][0]["values"] = [0.0, 1.5]
+    return write_run(tmp_path_factory.mktemp("rft") / "run", data, None, RFTBackend)

@@ -110,16 +110,25 @@ def scenario_data(heights: list[float], trials: int, cycles: float = 10.0) -> di
 def write_run(
     run_dir: Path,
     data: dict,
-    make: Callable[[Configuration, TrialSpec], Trajectory] = synthetic_trajectory,
+    make: Callable[[Configuration, TrialSpec], Trajectory] | None = synthetic_trajectory,
+    backend: type[Backend] = SyntheticBackend,
 ) -> Path:
-    """A run directory of `make`'s trajectories and the metrics tables, as `undulate run` writes."""
+    """A run directory of `make`'s trajectories and the metrics tables, as `undulate run` writes.
+
+    `make` None runs `backend` itself (one process, no executor).
+    """
     from undulate.metrics import build_tables, write_tables
     from undulate.store import RunStore, load_run
 
     scenario = validate_scenario(data, "test scenario")
-    with RunStore.open(run_dir, scenario, backend=SyntheticBackend, command="pytest") as store:
+    with RunStore.open(run_dir, scenario, backend=backend, command="pytest") as store:
         for config in store.configurations:
-            store.write_shard(config.index, [make(config, trial) for trial in trial_specs(config)])
+            trials = trial_specs(config)
+            if make is None:
+                trajectories = backend.for_configuration(config).run_trials(config, trials)
+            else:
+                trajectories = [make(config, trial) for trial in trials]
+            store.write_shard(config.index, trajectories)
         results = load_run(run_dir)
         write_tables(*build_tables(results.groups()), run_dir)
         store.mark_tables_written()

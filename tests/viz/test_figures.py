@@ -123,3 +123,34 @@ def test_chosen_configurations_are_the_ones_drawn(swept_run) -> None:
     assert len(labels) == 1 and labels[0].startswith("$h/d$ = 1.0")
     with pytest.raises(KeyError, match="no stored configuration"):
         figures_module._Run(results, [5])
+
+
+def test_fig4b_draws_the_papers_drag_landscape_for_an_rft_run(rft_run, tmp_path) -> None:
+    results = load_run(rft_run)
+    produced = render_figures(results, tmp_path)
+    assert set(produced.written) == set(FIGURES)  # an RFT run has every figure's data
+    assert_not_empty(*produced.written["fig4b_drag_landscape"])
+
+    figure = figures_module.figure_drag_landscape(figures_module._Run(results, None))
+    panels = [ax for ax in figure.axes if ax.get_ylabel().startswith("drag anisotropy")]
+    assert len(panels) == 2
+    for ax, config in zip(panels, results.configurations, strict=True):
+        # xi(x) = 1 + Delta sin(2 pi x/a) + Gamma sin(2 pi beta x/a + phase), written out from
+        # the terrain's parameters, independently of the RFT backend's landscape model.
+        terrain = config.scenario.terrain
+        a = terrain.base_spacing(config.wavelength_m)
+        x = ax.lines[0].get_xdata() * a
+        expected = (
+            1.0
+            + terrain.delta * np.sin(2 * np.pi * x / a)
+            + terrain.gamma
+            * np.sin(2 * np.pi * terrain.beta * x / a + terrain.perturbing_phase_rad)
+        )
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), expected, atol=1e-12)
+
+
+def test_fig2b_says_so_when_no_trial_was_terminated(rft_run) -> None:
+    figure = figures_module.figure_travel(figures_module._Run(load_run(rft_run), None))
+    assert len(figure.axes) == 1  # no right-hand axis holding a flat zero
+    labels = [t.get_text() for t in figure.axes[0].get_legend().get_texts()]
+    assert "no trial ended by termination" in labels

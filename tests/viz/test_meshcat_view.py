@@ -219,3 +219,12 @@ def test_view_run_shows_the_typical_trial_and_refuses_unknown_ones(swept_run, tm
         view_run(swept_run, 7)
     with pytest.raises(ViewError, match="no stored trial 99"):
         view_run(swept_run, 0, 99)
+
+
+@pytest.mark.drake
+def test_an_rft_view_shades_the_floor_by_the_drag_landscape(rft_run, tmp_path) -> None:
+    view = view_run(rft_run, 1, html_path=tmp_path / "rft.html")
+    assert view.meshcat.HasPath("/undulate/terrain/drag_landscape")
+    assert any("planar" in note for note in view.notes)  # RFT bodies are planar
+    objects = {m.get("path") for m in static_page_messages(view.html_path.read_text())}
+    assert "/undulate/terrain/drag_landscape" in objects

@@ -23,6 +23,7 @@ from undulate.scenario.configuration import Configuration
 from undulate.scenario.schema import Scenario
 from undulate.trajectory import MissingChannelError, Outcome, Trajectory
 from undulate.viz import style
+from undulate.viz.meshcat_view import drag_anisotropy
 from undulate.viz.selection import SweepAxis, spread, sweep_axis, typical_trial
 
 if TYPE_CHECKING:
@@ -47,6 +48,7 @@ class RunLike(Protocol):
     run_dir: Path
     scenario: Scenario
     configurations: list[Configuration]
+    backend: str
 
     @property
     def per_trial(self) -> pd.DataFrame:
@@ -247,6 +249,35 @@ def figure_position(run: _Run) -> Figure:
     return figure
 
 
+def _termination_axis(run: _Run, ax: Any, linestyle: str, marker: str) -> list[Any]:
+    """The termination probability on a right-hand axis, if any trial ended by termination.
+
+    Returns the legend handles to add: the curve, or a note that no trial was terminated
+    (an RFT run's rules never terminate; a flat zero line would say nothing).
+    """
+    from matplotlib.lines import Line2D
+
+    values = [v for v in run.config_column("termination_probability").values() if math.isfinite(v)]
+    if not values:
+        return []
+    if max(values) == 0.0:
+        return [Line2D([], [], linestyle="none", label="no trial ended by termination")]
+    right = ax.twinx()
+    right.spines["right"].set_visible(True)
+    _against_parameter(
+        run,
+        right,
+        "termination_probability",
+        color="tab:blue",
+        linestyle=linestyle,
+        marker=marker,
+        label="termination probability",
+    )
+    right.set_ylabel("termination probability", color="tab:blue")
+    right.set_ylim(-0.03, 1.03)
+    return right.get_legend_handles_labels()[0]
+
+
 def figure_travel(run: _Run) -> Figure:
     """Fig. 2B and Fig. 5: <D> per period and the termination probability against the sweep."""
     figure, (ax,) = style.new_figure(1)
@@ -258,23 +289,10 @@ def figure_travel(run: _Run) -> Figure:
         label=r"$\langle D\rangle$ per period ($\pm$1 s.d.)",
     )
     ax.set_ylabel(r"$\langle D\rangle$ per period [$\lambda$/period]")
-    right = ax.twinx()
-    right.spines["right"].set_visible(True)
-    drawn_p = _against_parameter(
-        run,
-        right,
-        "termination_probability",
-        color="tab:blue",
-        linestyle=":",
-        marker="s",
-        label="termination probability",
-    )
-    right.set_ylabel("termination probability", color="tab:blue")
-    right.set_ylim(-0.03, 1.03)
-    if not (drawn or drawn_p):
+    extra = _termination_axis(run, ax, ":", "s")
+    if not drawn and not any(h.get_label() == "termination probability" for h in extra):
         raise _Skip("no configuration has a travel distance or a termination probability")
-    handles = [h for a in (ax, right) for h in a.get_legend_handles_labels()[0]]
-    ax.legend(handles=handles, loc="best")
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + extra, loc="best")
     return figure
 
 
@@ -501,46 +519,39 @@ def figure_power_ratio(run: _Run) -> Figure:
     if not drawn:
         raise _Skip("no configuration has a torque spectrum (no joint_torques_Nm channel)")
     ax.set_ylabel(r"$P_{broad}/P_0$")
-    right = ax.twinx()
-    right.spines["right"].set_visible(True)
-    _against_parameter(
-        run,
-        right,
-        "termination_probability",
-        color="tab:blue",
-        linestyle="--",
-        marker="",
-        label="termination probability",
-    )
-    right.set_ylabel("termination probability", color="tab:blue")
-    right.set_ylim(-0.03, 1.03)
-    handles = [h for a in (ax, right) for h in a.get_legend_handles_labels()[0]]
-    ax.legend(handles=handles, loc="best")
+    extra = _termination_axis(run, ax, "--", "")
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + extra, loc="best")
     return figure
 
 
 def figure_drag_landscape(run: _Run) -> Figure:
-    """Fig. 4B: the RFT drag landscape xi(x) along the channel with the body over it."""
-    drag = [c for c in run.chosen if c.scenario.terrain.kind == "drag_landscape"]
-    if not drag:
-        raise _Skip("the terrain is not a drag landscape (only RFT runs have one)")
-    chosen = spread(drag, 2)
-    figure, axes = style.new_figure(len(chosen), height_in=1.6 * len(chosen) + 0.4)
+    """Fig. 4B: the RFT drag landscape xi(x) along the channel with the body over it.
+
+    The paper draws a periodic (upper) and an aperiodic (lower) landscape: here the first and
+    the last of the chosen configurations, each with its typical trial's body at t = 0.
+    """
+    from matplotlib.lines import Line2D
+
+    if run.results.backend != "rft":
+        raise _Skip("only RFT runs have a drag landscape (this run's backend has boulders)")
+    chosen = spread(run.chosen, 2)
+    figure, axes = style.new_figure(len(chosen), height_in=1.6 * len(chosen) + 0.5)
     for ax, config in zip(axes, chosen, strict=True):
-        terrain = config.scenario.terrain
+        xi = drag_anisotropy(config)
+        a = config.layout().base_spacing_m
         trajectory = run.typical_trajectory(config.index)
-        a = terrain.base_spacing(config.wavelength_m)
+        body = None
         if trajectory is not None and trajectory.body_points_m is not None:
             body = np.asarray(trajectory.body_points_m[0], dtype=float)
             lo, hi = float(np.nanmin(body[:, 0])), float(np.nanmax(body[:, 0]))
         else:
-            body, lo, hi = None, 0.0, 4.0 * a
+            lo, hi = 0.0, config.wavelength_m
         x = np.linspace(lo - 2.0 * a, hi + 2.0 * a, 800)
-        ax.plot(
-            x / a, terrain.drag_anisotropy(x, config.wavelength_m), color="black", label=r"$\xi(x)$"
-        )
+        ax.plot(x / a, xi(x), color="black")
+        ax.axhline(1.0, color="0.6", linewidth=0.6, linestyle=":")
         ax.set_ylabel(r"drag anisotropy $\xi$")
-        ax.set_title(run.label(config), loc="right", fontsize=7)
+        trial = run.typical(config.index)
+        ax.set_title(f"{run.label(config)}, trial {trial}", loc="right", fontsize=7)
         if body is not None:
             lateral = ax.twinx()
             lateral.spines["right"].set_visible(True)
@@ -551,12 +562,22 @@ def figure_drag_landscape(run: _Run) -> Figure:
                 color="tab:orange",
                 markersize=2.5,
                 linewidth=1.5,
-                label=f"body at t = 0 (trial {run.typical(config.index)})",
             )
             lateral.set_ylabel("body $y$ [mm]", color="tab:orange")
-            handles = ax.get_legend_handles_labels()[0] + lateral.get_legend_handles_labels()[0]
-            ax.legend(handles=handles, loc="upper right")
-    axes[-1].set_xlabel("position along the channel $x/a$ [lattice constants]")
+    handles = [
+        Line2D([], [], color="black", label=r"$\xi(x)$"),
+        Line2D(
+            [],
+            [],
+            color="tab:orange",
+            marker="o",
+            markersize=2.5,
+            linewidth=1.5,
+            label="body at t = 0 (typical trial)",
+        ),
+    ]
+    figure.legend(handles=handles, loc="outside lower center", ncols=2)
+    axes[-1].set_xlabel("position along the channel $x/a$ [base lattice constants]")
     return figure
 
 
@@ -605,8 +626,10 @@ FIGURES: dict[str, tuple[FigureInfo, Callable[[_Run], Figure]]] = {
             FigureInfo(
                 "fig4b_drag_landscape",
                 "Fig. 4B",
-                "The RFT drag anisotropy ξ(x) = 1 + Δ sin(2πx/a) + Γ sin(2πβx/a + φ) along the "
-                "channel and the body's centerline at the start of a typical trial (right scale).",
+                "The drag anisotropy ξ(x) the RFT model used (for a drag landscape, "
+                "1 + Δ sin(2πx/a) + Γ sin(2πβx/a + φ)) along the channel, for the least and "
+                "the most perturbed configuration shown, with the body's centerline at the "
+                "start of a typical trial (right scale).",
             ),
             figure_drag_landscape,
         ),

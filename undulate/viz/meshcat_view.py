@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import html
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,6 +25,7 @@ from undulate.terrain.layout import BoulderRow, TerrainLayout
 from undulate.trajectory import MissingChannelError, Trajectory
 
 if TYPE_CHECKING:
+    from undulate.scenario.configuration import Configuration
     from undulate.scenario.schema import RobotSpec
 
 #: Animation frames per second of trial time; the animation plays in real time.
@@ -42,7 +43,12 @@ HEAD_RGBA = (0.85, 0.10, 0.10, 1.0)
 MODULE_RGBA = (0.95, 0.55, 0.10, 1.0)
 COM_RGBA = (0.85, 0.10, 0.10, 1.0)
 FLOOR_RGBA = (0.78, 0.80, 0.82, 1.0)
-WALL_RGBA = (0.55, 0.62, 0.70, 0.35)
+WALL_RGBA = (0.55, 0.62, 0.70, 0.25)
+#: Floor shading of a drag landscape: lowest xi light, highest xi dark (no warm colors).
+DRAG_LOW_RGB = (0.95, 0.96, 0.97)
+DRAG_HIGH_RGB = (0.10, 0.22, 0.45)
+#: Samples of xi(x) per base lattice constant on the shaded floor.
+DRAG_SAMPLES_PER_SPACING = 24
 BOULDER_RGBA = {
     int(BoulderRow.BASE): (0.35, 0.45, 0.60, 1.0),
     int(BoulderRow.PERTURBING): (0.20, 0.60, 0.55, 1.0),
@@ -181,6 +187,44 @@ def draw_terrain(meshcat: Any, layout: TerrainLayout, x_range_m: tuple[float, fl
         meshcat.SetTransform(path, _transform(None, layout.boulder_centers_m[i]))
 
 
+def draw_drag_landscape(
+    meshcat: Any,
+    drag_anisotropy: Callable[[NDArray[np.floating]], NDArray[np.floating]],
+    layout: TerrainLayout,
+    x_range_m: tuple[float, float],
+) -> None:
+    """Shade the channel floor by the drag anisotropy xi(x) an RFT model used (dark = high xi).
+
+    Args:
+        meshcat: the `pydrake.geometry.Meshcat` to draw into.
+        drag_anisotropy: xi(x) [-] at positions x [m].
+        layout: the channel (its width and base lattice constant a).
+        x_range_m: the x extent to shade [m].
+    """
+    spacing = layout.base_spacing_m if math.isfinite(layout.base_spacing_m) else 0.05
+    n = max(int((x_range_m[1] - x_range_m[0]) / spacing * DRAG_SAMPLES_PER_SPACING) + 1, 2)
+    x = np.linspace(x_range_m[0], x_range_m[1], n)
+    xi = np.asarray(drag_anisotropy(x), dtype=float)
+    span = float(np.ptp(xi))
+    level = (xi - xi.min()) / span if span > 0 else np.full_like(xi, 0.5)
+    colors = (
+        np.array(DRAG_LOW_RGB)[:, None] * (1 - level) + np.array(DRAG_HIGH_RGB)[:, None] * level
+    )
+    half = layout.channel_width_m / 2.0
+    vertices = np.zeros((3, 2 * n))
+    vertices[0] = np.repeat(x, 2)
+    vertices[1] = np.tile([-half, half], n)
+    vertices[2] = 0.0005  # just above the floor slab's top
+    i = 2 * np.arange(n - 1)
+    faces = np.concatenate([np.stack([i, i + 2, i + 1]), np.stack([i + 1, i + 2, i + 3])], axis=1)
+    meshcat.SetTriangleColorMesh(
+        f"{ROOT}/terrain/drag_landscape",
+        np.asfortranarray(vertices),
+        np.asfortranarray(faces.astype(np.int32)),
+        np.asfortranarray(np.repeat(colors, 2, axis=1)),
+    )
+
+
 def _x_extent(trajectory: Trajectory, layout: TerrainLayout) -> tuple[float, float]:
     """Floor extent [m]: the channel plus wherever any body point or the COM went, with margin."""
     lo, hi = 0.0, layout.channel_length_m
@@ -204,7 +248,7 @@ def _camera(meshcat: Any, trajectory: Trajectory, layout: TerrainLayout) -> None
         lo, hi = 0.0, layout.channel_length_m
     span = max(hi - lo, 0.5)
     center = np.array([(lo + hi) / 2.0, 0.0, 0.0])
-    meshcat.SetCameraPose(center + np.array([-0.15 * span, -0.55 * span, 0.45 * span]), center)
+    meshcat.SetCameraPose(center + np.array([-0.15 * span, -0.45 * span, 0.55 * span]), center)
 
 
 def view_trajectory(
@@ -216,6 +260,7 @@ def view_trajectory(
     meshcat: Any | None = None,
     fps: float = DEFAULT_FPS,
     title: str | None = None,
+    drag_anisotropy: Callable[[NDArray[np.floating]], NDArray[np.floating]] | None = None,
 ) -> TrajectoryView:
     """Draw the terrain and animate the robot's modules along the trajectory's time line.
 
@@ -233,6 +278,7 @@ def view_trajectory(
             by default a new one is started.
         fps: animation frames per second of trial time.
         title: a caption shown over the animation.
+        drag_anisotropy: xi(x) [-] at x [m] of an RFT run, shading the floor (dark = high).
 
     Returns:
         The view: the Meshcat instance (keep it alive to keep serving), its URL, the HTML path
@@ -250,7 +296,10 @@ def view_trajectory(
     meshcat.SetProperty("/Axes", "visible", False)
 
     notes: list[str] = []
-    draw_terrain(meshcat, layout, _x_extent(trajectory, layout))
+    extent = _x_extent(trajectory, layout)
+    draw_terrain(meshcat, layout, extent)
+    if drag_anisotropy is not None:
+        draw_drag_landscape(meshcat, drag_anisotropy, layout, extent)
     indices, frame_times = frame_indices(trajectory.time_s, fps)
     frame_times = frame_times - frame_times[0]
     if trajectory.body_points_m is not None:
@@ -471,4 +520,16 @@ def view_run(
         meshcat=meshcat,
         fps=fps,
         title=title,
+        drag_anisotropy=drag_anisotropy(config) if results.backend == "rft" else None,
     )
+
+
+def drag_anisotropy(
+    config: Configuration,
+) -> Callable[[NDArray[np.floating]], NDArray[np.floating]]:
+    """xi(x) of a configuration exactly as the RFT backend models it (for an RFT run's views)."""
+    from undulate.backends.rft import RFTBackend
+
+    backend = RFTBackend.for_configuration(config)
+    assert isinstance(backend, RFTBackend)
+    return backend.model(config).landscape.xi

@@ -19,7 +19,7 @@ from typing import Any
 
 from undulate.trajectory import MissingChannelError
 from undulate.viz.figures import FIGURES, RunLike, render_figures
-from undulate.viz.meshcat_view import DEFAULT_FPS, view_trajectory
+from undulate.viz.meshcat_view import DEFAULT_FPS, drag_anisotropy, view_trajectory
 from undulate.viz.selection import trial_layout, typical_trial
 
 REPORT_DIR = "report"
@@ -121,6 +121,7 @@ def _animations(results: RunLike, folder: Path, fps: float) -> tuple[str, list[s
                 meshcat=meshcat,
                 fps=fps,
                 title=title,
+                drag_anisotropy=drag_anisotropy(config) if results.backend == "rft" else None,
             )
         except MissingChannelError as error:
             notes.append(f"configuration {config.index}: {error}")
