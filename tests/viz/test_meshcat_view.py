@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,3 +229,34 @@ def test_an_rft_view_shades_the_floor_by_the_drag_landscape(rft_run, tmp_path) -
     assert any("planar" in note for note in view.notes)  # RFT bodies are planar
     objects = {m.get("path") for m in static_page_messages(view.html_path.read_text())}
     assert "/undulate/terrain/drag_landscape" in objects
+
+
+@pytest.mark.drake
+def test_run_viewer_shows_each_configuration_as_it_completes(tmp_path) -> None:
+    from undulate import api
+    from undulate.scenario import read_yaml
+    from undulate.viz import RunViewer
+
+    data = read_yaml(Path(__file__).parents[2] / "scenarios" / "rft_golden.yaml")
+    data["trials"]["count"] = 2
+    data["gait"]["cycles"] = 3
+    data["sweep"]["axes"][0]["values"] = [0.0, 1.5]
+    viewer = RunViewer(tmp_path / "run")
+    shown = []
+
+    def follow(config, rows) -> None:
+        shown.append((config.index, viewer(config, rows)))
+
+    api.run(
+        validate_scenario(data, "test"),
+        "rft",
+        out=tmp_path / "run",
+        workers=1,
+        progress=False,
+        on_config_complete=follow,
+    )
+    assert sorted(index for index, _ in shown) == [0, 1]
+    for _, view in shown:
+        assert view.meshcat is viewer.meshcat and view.url == viewer.url
+        assert view.duration_s == pytest.approx(3 * 2.0, abs=0.05)  # 3 cycles of 2 s
+    assert viewer.meshcat.HasPath("/undulate/robot/module_09")

@@ -5,13 +5,20 @@ Meshcat calls belong in the thread that created the Meshcat, after the trials ha
 """
 
 from undulate.viz.figures import FIGURES, FigureSet, FigureSkipped, render_figures, write_figures
-from undulate.viz.meshcat_view import TrajectoryView, ViewError, view_run, view_trajectory
+from undulate.viz.meshcat_view import (
+    RunViewer,
+    TrajectoryView,
+    ViewError,
+    view_run,
+    view_trajectory,
+)
 from undulate.viz.report import write_report
 
 __all__ = [
     "FIGURES",
     "FigureSet",
     "FigureSkipped",
+    "RunViewer",
     "TrajectoryView",
     "ViewError",
     "render_figures",

@@ -488,20 +488,41 @@ def view_run(
         The view; keep it (its Meshcat) alive while a browser watches `view.url`.
     """
     from undulate.store import load_run
-    from undulate.viz.selection import trial_layout, typical_trial
 
     results = load_run(run_dir)
+    return _view_stored(
+        results,
+        config_index,
+        trial_index,
+        lambda: results.per_trial,
+        html_path=html_path,
+        meshcat=meshcat,
+        fps=fps,
+    )
+
+
+def _view_stored(
+    results: Any,
+    config_index: int,
+    trial_index: int | None,
+    per_trial: Callable[[], Any],
+    **view: Any,
+) -> TrajectoryView:
+    """Show a stored trial; `per_trial()` gives the table the typical trial is chosen from."""
+    from undulate.viz.selection import trial_layout, typical_trial
+
     by_index = {c.index: c for c in results.configurations}
     if config_index not in by_index:
         raise ViewError(
-            f"{run_dir}: no configuration {config_index}; it has 0 to {len(by_index) - 1}"
+            f"{results.run_dir}: no configuration {config_index}; it has 0 to {len(by_index) - 1}"
         )
     config = by_index[config_index]
     if trial_index is None:
-        trial_index = typical_trial(results.per_trial, config_index)
+        trial_index = typical_trial(per_trial(), config_index)
         if trial_index is None:
             raise ViewError(
-                f"{run_dir}: configuration {config_index} has no stored trial that did not fail"
+                f"{results.run_dir}: configuration {config_index} has no stored trial that did "
+                "not fail"
             )
     try:
         trajectory = results.trajectory(config_index, trial_index)
@@ -516,12 +537,50 @@ def view_run(
         trajectory,
         trial_layout(config, trial_index),
         config.scenario.robot,
-        html_path=html_path,
-        meshcat=meshcat,
-        fps=fps,
         title=title,
         drag_anisotropy=drag_anisotropy(config) if results.backend == "rft" else None,
+        **view,
     )
+
+
+class RunViewer:
+    """Each configuration's typical trial in one Meshcat as soon as its trials are stored.
+
+    An `on_config_complete` callback for `undulate.api.run` (`undulate run --visualize` with
+    any backend): `api.run` calls it in the main thread after storing a configuration's last
+    trial, so Meshcat is never touched from a worker. The typical trial is chosen from that
+    configuration's trials alone, so each call costs one configuration, not the whole run.
+    """
+
+    def __init__(
+        self, run_dir: str | Path, *, meshcat: Any | None = None, fps: float = DEFAULT_FPS
+    ):
+        if meshcat is None:
+            from pydrake.geometry import Meshcat
+
+            meshcat = Meshcat()
+        self.run_dir = Path(run_dir)
+        self.meshcat = meshcat
+        self.fps = fps
+
+    @property
+    def url(self) -> str:
+        """Where a browser can watch."""
+        return str(self.meshcat.web_url())
+
+    def __call__(self, config: Configuration, rows: Any = None) -> TrajectoryView:
+        """Show `config`'s typical trial (`rows`, the per-configuration summary, is not needed)."""
+        from undulate.metrics import build_tables
+        from undulate.store import load_run
+
+        results = load_run(self.run_dir)
+
+        def per_trial() -> Any:
+            return build_tables([(config, results.trajectories(config.index))])[0]
+
+        return _view_stored(
+            results, config.index, None, per_trial, meshcat=self.meshcat, fps=self.fps
+        )
 
 
 def drag_anisotropy(
