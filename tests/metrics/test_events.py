@@ -12,34 +12,43 @@ def periods(span: float, per_period: int = 250) -> np.ndarray:
     return np.linspace(0.0, span, int(span * per_period) + 1)
 
 
-def test_backward_event_matches_the_closed_form_of_the_rule():
+def test_backward_swing_is_an_event_from_peak_to_lowest_point():
     # forward at 1, back at 0.5 from t = 3 to 4, forward again (wavelengths, periods)
     t = periods(8)
     x = np.where(t < 3, t, np.where(t < 4, 3 - 0.5 * (t - 3), 2.5 + (t - 4)))
-    events = backward_motion_events(t, x)
-    # v(t) = X(t+1/2) - X(t-1/2) is 4.75 - 1.5 t on [2.5, 3.5] and 1.5 t - 5.75 on [3.5, 4.5]:
-    # below -0.05 exactly for 3.2 < t < 3.8
-    assert len(events) == 1
-    (event,) = events
-    assert event.start_periods == pytest.approx(3.2, abs=2 * STEP)
-    assert event.end_periods == pytest.approx(3.8, abs=2 * STEP)
-    assert event.position_lambda == pytest.approx(2.9, abs=0.01)  # X(3.2)
-    assert event.extent_lambda == pytest.approx(0.3, abs=0.01)  # X(3.2) - X(3.8)
+    (event,) = backward_motion_events(t, x)
+    assert event.start_periods == pytest.approx(3.0, abs=STEP)
+    assert event.end_periods == pytest.approx(4.0, abs=STEP)
+    assert event.position_lambda == pytest.approx(3.0, abs=0.01)
+    assert event.extent_lambda == pytest.approx(0.5, abs=0.01)
 
 
-def test_sway_within_each_cycle_is_not_backward_motion():
-    t = periods(10)
-    # instantaneous velocity 1 + 1.2 pi cos(4 pi t) is negative part of every cycle
-    x = t + 0.3 * np.sin(4 * np.pi * t)
-    assert backward_motion_events(t, x) == []
-
-
-def test_a_threshold_of_zero_counts_any_net_backward_period():
+def test_zigzags_within_a_swing_belong_to_it_and_a_start_backward_counts():
     t = periods(6)
-    x = np.where(t < 3, 0.02 * t, 0.06 - 0.02 * (t - 3))  # creeps back at 0.02 per period
-    assert backward_motion_events(t, x) == []  # below the default 0.05 threshold
-    events = backward_motion_events(t, x, threshold_lambda=0.0)
-    assert len(events) == 1 and events[0].start_periods == pytest.approx(3.0, abs=2 * STEP)
+    # back from X = 0 at once, with a small forward bump on the way down; then forward
+    down = -0.3 * t + np.where((t > 0.4) & (t < 0.6), 0.5 * (t - 0.4), 0.0)
+    down = np.where(t >= 0.6, -0.3 * t + 0.1, down)
+    x = np.where(t < 1, down, -0.2 + (t - 1))
+    (event,) = backward_motion_events(t, x)
+    assert event.start_periods == pytest.approx(0.0, abs=STEP)
+    assert event.end_periods == pytest.approx(1.0, abs=STEP)
+    assert event.extent_lambda == pytest.approx(0.2, abs=0.01)
+
+
+def test_sway_that_loses_less_than_the_threshold_is_not_backward_motion():
+    # x = v t + a sin(w t) with v = 0.5, a = 0.05, w = 4 pi: it moves back part of every half
+    # period; from a maximum (cos wt = -v/(a w)) to the next minimum it loses
+    # 2 a sin(phi) - v (2 pi - 2 phi)/w = 0.0087 wavelengths, below the 0.05 threshold
+    t = periods(10)
+    v, a, w = 0.5, 0.05, 4 * np.pi
+    x = v * t + a * np.sin(w * t)
+    assert backward_motion_events(t, x) == []
+    phi = np.arccos(-v / (a * w))
+    lost = 2 * a * np.sin(phi) - v * (2 * np.pi - 2 * phi) / w
+    events = backward_motion_events(t, x, threshold_lambda=0.5 * lost)
+    assert len(events) == 20  # two sways a period for 10 periods
+    assert all(e.extent_lambda == pytest.approx(lost, rel=0.01) for e in events)
+    assert events[1].duration_periods == pytest.approx(2 * (np.pi - phi) / w, abs=2 * STEP)
 
 
 def trapped_signal(t: np.ndarray) -> np.ndarray:
@@ -59,10 +68,8 @@ def test_trapping_episode_where_and_how_long():
     assert 6.5 <= episode.end_periods <= 7.5
     assert episode.position_lambda == pytest.approx(3.0, abs=0.05)
     assert 0.25 <= episode.extent_lambda <= 0.4  # sway amplitude 0.3, blurred by the edges
-    # inside the trap the sway cancels over each period: no backward motion there (entering it,
-    # the first sway does carry the robot back for part of a period)
-    inside = [e for e in backward_motion_events(t, trapped_signal(t)) if e.end_periods > 3.6]
-    assert [e for e in inside if e.start_periods < 6.4] == []
+    # every swing of the trap loses 0.6 wavelengths, but belongs to the trap
+    assert backward_motion_events(t, trapped_signal(t)) == []
 
 
 def test_two_traps_give_two_episodes_at_their_places():
@@ -95,11 +102,10 @@ def test_gaps_never_create_events():
     assert trapping_episodes(t, x) == []
 
 
-def test_records_too_short_for_the_rule_are_undefined():
+def test_isolated_reversals_are_counted_and_too_short_records_have_no_traps():
     t = periods(2)
-    assert backward_motion_events(t, t) == []
+    x = np.where(t < 1, t, np.where(t < 1.2, 1 - (t - 1), 0.8 + (t - 1.2)))
+    (event,) = backward_motion_events(t, x)  # 2 periods: no trap search, the reversal counts
+    assert event.extent_lambda == pytest.approx(0.2, abs=0.01)
     with pytest.raises(MetricUndefined, match="needs 3"):
         trapping_episodes(t, t)
-    short = periods(0.5)
-    with pytest.raises(MetricUndefined, match="needs 1"):
-        backward_motion_events(short, short)

@@ -285,9 +285,8 @@ def travel_distance_fit(
     assert best is not None
     log_alpha_hat = _clip_log_alpha(best.x[2])
     peak, nuisance = _profile(y, log_alpha_hat, best.x[:2])
-    drop = (
-        float(special.erfinv(confidence)) ** 2
-    )  # half the chi2_1 quantile: (sqrt2 erfinv c)^2 / 2
+    # half the chi-squared(1) quantile at `confidence`: (sqrt(2) erfinv(c))^2 / 2
+    drop = float(special.erfinv(confidence)) ** 2
 
     def excess(log_alpha: float) -> float:
         return peak - _profile(y, log_alpha, nuisance)[0] - drop

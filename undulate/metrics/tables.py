@@ -286,15 +286,12 @@ def _travel_columns(
     if on_grid is None:
         return None
     grid, x_grid = on_grid
-    events = row.attempt(
-        "backward_motion", lambda: backward_events_on_grid(grid, x_grid, BACKWARD_THRESHOLD_LAMBDA)
-    )
-    if events is not None:
-        values["n_backward_events"] = len(events)
-        values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
     traps = row.attempt(
         "trapping", lambda: trapping_on_grid(grid, x_grid, TRAP_WINDOW_PERIODS, TRAP_BAND_LAMBDA)
     )
+    events = backward_events_on_grid(grid, x_grid, BACKWARD_THRESHOLD_LAMBDA, traps or [])
+    values["n_backward_events"] = len(events)
+    values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
     if traps is not None:
         values["n_trap_episodes"] = len(traps)
         values["trapped_duration_periods"] = float(sum(e.duration_periods for e in traps))

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
-from scipy import ndimage
+from scipy import ndimage, signal
 
 from undulate.metrics.base import MetricUndefined, interp_with_gaps, true_runs, typical_interval
 from undulate.metrics.timebase import gait_period
@@ -21,7 +22,7 @@ from undulate.trajectory import FloatArray, Outcome, Trajectory
 GRID_PER_PERIOD = 200
 #: A finite-sample spacing wider than this many median intervals is a gap (one lost sample is not).
 MAX_GAP_INTERVALS = 2.5
-#: Backward motion: net displacement over the surrounding period below -this [wavelengths].
+#: Backward motion: the least ground a backward swing must lose [wavelengths].
 BACKWARD_THRESHOLD_LAMBDA = 0.05
 #: Trapping: window [periods] over which the one-period running mean of X must stay in a band...
 TRAP_WINDOW_PERIODS = 2.0
@@ -111,7 +112,8 @@ def travel_distance(
             period_s, reason = math.nan, str(error)
     if not reason and not (math.isfinite(period_s) and period_s > 0):
         reason = "the gait period is unknown"
-    elapsed = float(trajectory.time_s[-1] - trajectory.time_s[0]) / period_s
+    span_s = float(trajectory.time_s[-1] - trajectory.time_s[0])
+    elapsed = math.nan if reason else span_s / period_s
     if duration_s is None:
         duration_s = trajectory.attrs.get("duration_s")
     counted = elapsed
@@ -129,7 +131,8 @@ def travel_distance(
             counted = max(float(duration_s) / period_s, elapsed)
     if counted < 1.0 - 1e-9:
         counted, reason = math.nan, f"the record spans {elapsed:.3g} gait periods, less than one"
-    return TravelDistance(x0, d_m, elapsed, counted, d_m / wavelength / counted, reason)
+    per_period = d_m / wavelength / counted if math.isfinite(counted) else math.nan
+    return TravelDistance(x0, d_m, elapsed, counted, per_period, reason)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,8 +142,8 @@ class Episode:
     Attributes:
         start_periods: start [periods].
         end_periods: end [periods].
-        position_lambda: where: backward motion, X at its start; trapping, the mean of the
-            one-period running mean of X over the episode [wavelengths].
+        position_lambda: where: backward motion, X at its start (the peak); trapping, the mean
+            of the one-period running mean of X over the episode [wavelengths].
         extent_lambda: backward motion, the distance lost; trapping, half the peak-to-peak
             excursion of X (the oscillation amplitude) [wavelengths].
     """
@@ -179,34 +182,47 @@ def backward_motion_events(
     *,
     threshold_lambda: float = BACKWARD_THRESHOLD_LAMBDA,
 ) -> list[Episode]:
-    """Intervals of backward motion (paper Results: "intermittent periods when it moves backward").
+    """Reversals (paper Results: "intermittent periods when it moves backward"; Fig. 6 text).
 
-    At each time t the net displacement over the surrounding gait period, v(t) = X(t + 1/2) -
-    X(t - 1/2) [wavelengths per period], removes the within-cycle sway of the center of mass
-    (every harmonic of the gait cancels over a whole period). An event is a maximal interval with
-    v < -threshold. Times within half a period of either end of the record cannot be judged.
+    An event is a backward swing: from a local maximum of X to the lowest point X reaches before
+    it regains that maximum (or the record ends), when the ground lost is at least
+    `threshold_lambda`. Smaller zig-zags within a swing belong to it; the sway of a robot that
+    keeps advancing loses less than the threshold. Swings inside a trapping episode are the trap's
+    oscillation, not reversals, and are not counted (`trapping_episodes`, when the record is long
+    enough to find traps).
     """
-    return backward_events_on_grid(*position_grid(t_periods, x_lambda), threshold_lambda)
+    grid, x = position_grid(t_periods, x_lambda)
+    try:
+        traps = trapping_on_grid(grid, x, TRAP_WINDOW_PERIODS, TRAP_BAND_LAMBDA)
+    except MetricUndefined:  # too short to find traps: nothing to leave out
+        traps = []
+    return backward_events_on_grid(grid, x, threshold_lambda, traps)
 
 
 def backward_events_on_grid(
-    grid: FloatArray, x: FloatArray, threshold_lambda: float
+    grid: FloatArray, x: FloatArray, threshold_lambda: float, traps: Sequence[Episode]
 ) -> list[Episode]:
-    """`backward_motion_events` of X already on `position_grid`."""
-    _require_span(grid, 1.0)
-    half = GRID_PER_PERIOD // 2
-    v = x[2 * half :] - x[: -2 * half]
-    starts, stops = true_runs(v < -threshold_lambda)
-    step = 1.0 / GRID_PER_PERIOD
-    return [
-        Episode(
-            float(grid[half + s]),
-            float(grid[half + s] + (e - s) * step),
-            float(x[half + s]),
-            float(x[half + s] - x[half + e - 1]),
-        )
-        for s, e in zip(starts, stops, strict=True)
-    ]
+    """`backward_motion_events` of X already on `position_grid`, outside the given traps."""
+    events = []
+    for start, stop in zip(*true_runs(np.isfinite(x)), strict=True):
+        segment = x[start:stop]
+        # a floor before the first sample lets a record that starts by moving back have a peak
+        padded = np.concatenate(([segment.min() - 1.0], segment))
+        peaks, found = signal.find_peaks(padded, prominence=(None, None))
+        peaks, bases = peaks - 1, found["right_bases"] - 1  # the right base: the lowest point
+        lost = segment[peaks] - segment[bases]  # before X regains the peak's height
+        big = lost >= threshold_lambda
+        peaks, bases, lost = peaks[big], bases[big], lost[big]
+        # a swing starting inside an earlier swing's descent is part of it
+        reach = np.maximum.accumulate(np.concatenate(([-1], bases[:-1])))
+        outer = peaks > reach
+        for peak, base, drop in zip(peaks[outer], bases[outer], lost[outer], strict=True):
+            t_peak = float(grid[start + peak])
+            if not any(trap.start_periods <= t_peak <= trap.end_periods for trap in traps):
+                events.append(
+                    Episode(t_peak, float(grid[start + base]), float(segment[peak]), float(drop))
+                )
+    return events
 
 
 def trapping_episodes(
