@@ -13,7 +13,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def undulate(*args, cwd=None):
     return subprocess.run(
         [sys.executable, "-m", "undulate.cli", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd or ROOT, timeout=120,
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        timeout=120,
     )
 
 
@@ -38,11 +41,23 @@ def test_validate_prints_the_resolved_scenario_with_overrides():
     [
         ("terrain:\n  kind: [aubry\n", [], "malformed YAML"),
         ("robot:\n  n_joint: 9\n", [], "robot.n_joint: Extra inputs are not permitted"),
-        ("terrain:\n  boulder_diameter_m: -0.01\n", [], "terrain.boulder_diameter_m: Input should be greater than 0"),
+        (
+            "terrain:\n  boulder_diameter_m: -0.01\n",
+            [],
+            "terrain.boulder_diameter_m: Input should be greater than 0",
+        ),
         ("terrain:\n  perturbing_top_height_d: 1.4\n", [], "terrain.perturbing_top_height_d"),
-        ("robot:\n  n_joints: 0\n", [], "robot.n_joints: Input should be greater than or equal to 1"),
+        (
+            "robot:\n  n_joints: 0\n",
+            [],
+            "robot.n_joints: Input should be greater than or equal to 1",
+        ),
         ("terrain:\n  kind: lava\n", [], "unknown terrain 'lava'"),
-        ("gait:\n  amplitude_deg: wide\n", [], "gait.amplitude_deg: Input should be a valid number"),
+        (
+            "gait:\n  amplitude_deg: wide\n",
+            [],
+            "gait.amplitude_deg: Input should be a valid number",
+        ),
         ("{}\n", ["trials.count=zero"], "trials.count: Input should be a valid integer"),
         ("backends:\n  warp: {}\n", [], "backends.warp: unknown backend 'warp'"),
     ],
@@ -62,6 +77,16 @@ def test_bad_input_is_one_message_exit_2_no_traceback(tmp_path, content, args, f
 def test_plugins_lists_every_kind_with_its_source():
     result = undulate("plugins")
     assert result.returncode == 0, result.stderr
-    for word in ["backends", "terrains", "gaits", "controllers", "termination_rules", "aubry_andre",
-                 "serpenoid", "pd_position", "trapped", "built-in"]:
+    for word in [
+        "backends",
+        "terrains",
+        "gaits",
+        "controllers",
+        "termination_rules",
+        "aubry_andre",
+        "serpenoid",
+        "pd_position",
+        "trapped",
+        "built-in",
+    ]:
         assert word in result.stdout

@@ -42,9 +42,7 @@ Overrides = Annotated[
         show_default=False,
     ),
 ]
-ScenarioPath = Annotated[
-    Path, typer.Argument(help="The scenario YAML file.", show_default=False)
-]
+ScenarioPath = Annotated[Path, typer.Argument(help="The scenario YAML file.", show_default=False)]
 
 
 def _bad_input(message: str) -> NoReturn:
@@ -63,7 +61,9 @@ def _version_callback(value: bool) -> None:
 def _main(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=_version_callback, is_eager=True, help="Print the version."),
+        typer.Option(
+            "--version", callback=_version_callback, is_eager=True, help="Print the version."
+        ),
     ] = False,
 ) -> None:
     """Simulate undulating robots in heterogeneous terrain and measure how they localize."""
@@ -101,7 +101,7 @@ def plugins() -> None:
 
 
 def _describe(obj: Any) -> str:
-    """A plugin's one-line description: its `description` attribute or its docstring's first line."""
+    """A plugin's one-line description: its `description` or its docstring's first line."""
     text = getattr(obj, "description", "") or (getattr(obj, "__doc__", "") or "")
     return str(text).strip().splitlines()[0] if str(text).strip() else ""
 
@@ -132,7 +132,10 @@ def run(
     scenario: ScenarioPath,
     overrides: Overrides = None,
     backend: Annotated[
-        str, typer.Option("--backend", "-b", help="Backend to run: rft, drake, replay, or a plugin's name.")
+        str,
+        typer.Option(
+            "--backend", "-b", help="Backend to run: rft, drake, replay, or a plugin's name."
+        ),
     ] = "rft",
     trials: Annotated[
         int | None, typer.Option(help="Trials per configuration (overrides trials.count).", min=1)
@@ -142,7 +145,9 @@ def run(
     ] = None,
     out: Annotated[
         Path | None,
-        typer.Option(help="Run directory (default: runs/<scenario>-<backend>); an existing one is resumed."),
+        typer.Option(
+            help="Run directory (default: runs/<scenario>-<backend>); an existing one is resumed."
+        ),
     ] = None,
     seed: Annotated[
         int | None, typer.Option(help="The run's seed (overrides trials.seed).", min=0)
@@ -152,10 +157,13 @@ def run(
     ] = "local",
     scheduler: Annotated[
         str | None,
-        typer.Option(help="Dask scheduler address, e.g. tcp://10.0.0.1:8786 (with --executor dask)."),
+        typer.Option(
+            help="Dask scheduler address, e.g. tcp://10.0.0.1:8786 (with --executor dask)."
+        ),
     ] = None,
     visualize: Annotated[
-        bool, typer.Option(help="Show the run live in Meshcat (Drake backend; runs in one process).")
+        bool,
+        typer.Option(help="Show the run live in Meshcat (Drake backend; runs in one process)."),
     ] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
@@ -189,7 +197,9 @@ def run(
     except (ScenarioError, registry.UnknownPluginError) as error:
         _bad_input(str(error))
     except KeyboardInterrupt:
-        errors.print("[yellow]interrupted:[/] finished trials are kept; run the same command to resume")
+        errors.print(
+            "[yellow]interrupted:[/] finished trials are kept; run the same command to resume"
+        )
         raise typer.Exit(EXIT_INTERRUPTED) from None
     _report_run(results)
 

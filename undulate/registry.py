@@ -103,7 +103,7 @@ def _check_kind(kind: str) -> None:
         raise ValueError(f"unknown plugin kind {kind!r}; known: {', '.join(KINDS)}")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _entry_point_entries(kind: str) -> tuple[Entry, ...]:
     found = []
     seen: dict[str, str] = {}
@@ -113,7 +113,8 @@ def _entry_point_entries(kind: str) -> tuple[Entry, ...]:
         if ep.name in _BUILTINS[kind] or ep.name in seen:
             where = "a built-in" if ep.name in _BUILTINS[kind] else seen[ep.name]
             warnings.warn(
-                f"{kind[:-1]} plugin {ep.name!r} from {dist} is ignored: the name is taken by {where}",
+                f"{kind[:-1]} plugin {ep.name!r} from {dist} is ignored: "
+                f"the name is taken by {where}",
                 stacklevel=3,
             )
             continue

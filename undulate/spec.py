@@ -41,13 +41,15 @@ def _resolver(registry_kind: str, base: type[PluginSpec], default_kind: str | No
             return value
         if not isinstance(value, dict):
             raise PydanticCustomError(
-                "plugin_section", "expected a mapping with a 'kind' key, got {got}",
+                "plugin_section",
+                "expected a mapping with a 'kind' key, got {got}",
                 {"got": type(value).__name__},
             )
         kind = value.get("kind", default_kind)
         if kind is None:
             raise PydanticCustomError(
-                "plugin_kind", "missing 'kind'; known: {known}",
+                "plugin_kind",
+                "missing 'kind'; known: {known}",
                 {"known": ", ".join(registry.names(registry_kind))},
             )
         try:
@@ -62,14 +64,18 @@ def _resolver(registry_kind: str, base: type[PluginSpec], default_kind: str | No
             ) from None
         if not (isinstance(model, type) and issubclass(model, base)):
             raise PydanticCustomError(
-                "plugin_kind", "plugin {kind!r} is not a {base}", {"kind": kind, "base": base.__name__}
+                "plugin_kind",
+                "plugin {kind!r} is not a {base}",
+                {"kind": kind, "base": base.__name__},
             )
         return model.model_validate({**value, "kind": kind})
 
     return resolve
 
 
-def plugin_field(registry_kind: str, base: type[PluginSpec], default_kind: str | None = None) -> Any:
+def plugin_field(
+    registry_kind: str, base: type[PluginSpec], default_kind: str | None = None
+) -> Any:
     """An annotated type for a section resolved through the registry kind `registry_kind`.
 
     A section without ``kind`` takes `default_kind` (the kind of the section's default), so

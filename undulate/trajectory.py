@@ -129,4 +129,6 @@ class MissingChannelError(LookupError):
 
     def __init__(self, missing: list[str], source: str) -> None:
         self.missing = missing
-        super().__init__(f"{source} has no {', '.join(missing)} channel: this quantity is undefined")
+        super().__init__(
+            f"{source} has no {', '.join(missing)} channel: this quantity is undefined"
+        )

@@ -24,7 +24,9 @@ def test_velocity_is_the_derivative_of_the_angle():
     gait = SerpenoidGait(ramp_in_cycles=1.5)
     t = np.linspace(0.01, 5, 400)
     h = 1e-6
-    numeric = (gait.joint_angles_rad(t + h, 9, 1.0) - gait.joint_angles_rad(t - h, 9, 1.0)) / (2 * h)
+    numeric = (gait.joint_angles_rad(t + h, 9, 1.0) - gait.joint_angles_rad(t - h, 9, 1.0)) / (
+        2 * h
+    )
     # Central difference error ~ h^2 |f'''| ~ 1e-12 * (2 pi f)^3 A; round-off ~ 1e-16 / h = 1e-10.
     assert np.allclose(gait.joint_velocities_rad_s(t, 9, 1.0), numeric, atol=1e-8)
 

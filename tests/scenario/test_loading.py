@@ -6,7 +6,9 @@ from undulate.scenario import ScenarioError, apply_overrides, load_scenario, rea
 def test_overrides_apply_before_validation(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text("terrain:\n  kind: aubry_andre\n  perturbing_top_height_d: 0.1\n")
-    s = load_scenario(path, ["terrain.perturbing_top_height_d=0.65", "trials.count=3", "gait.cycles=2"])
+    s = load_scenario(
+        path, ["terrain.perturbing_top_height_d=0.65", "trials.count=3", "gait.cycles=2"]
+    )
     assert s.terrain.perturbing_top_height_d == 0.65
     assert s.trials.count == 3 and s.gait.cycles == 2
 

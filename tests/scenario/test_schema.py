@@ -58,10 +58,19 @@ def test_beta_accepts_names_fractions_and_numbers(text, value):
     ("data", "fragment"),
     [
         ({"robot": {"n_joints": 0}}, "robot.n_joints: Input should be greater than or equal to 1"),
-        ({"terrain": {"kind": "aubry_andre", "boulder_diameter_m": -1}}, "terrain.boulder_diameter_m"),
-        ({"terrain": {"kind": "aubry_andre", "perturbing_top_height_d": 1.2}}, "less than or equal to 1"),
+        (
+            {"terrain": {"kind": "aubry_andre", "boulder_diameter_m": -1}},
+            "terrain.boulder_diameter_m",
+        ),
+        (
+            {"terrain": {"kind": "aubry_andre", "perturbing_top_height_d": 1.2}},
+            "less than or equal to 1",
+        ),
         ({"gait": {"kind": "serpenoid", "amplitud_deg": 40}}, "gait.amplitud_deg: Extra inputs"),
-        ({"terrain": {"kind": "lava"}}, "unknown terrain 'lava'; known: aubry_andre, drag_landscape"),
+        (
+            {"terrain": {"kind": "lava"}},
+            "unknown terrain 'lava'; known: aubry_andre, drag_landscape",
+        ),
         ({"termination": [{"kind": "flip", "height_m": "high"}]}, "termination[0].height_m"),
         ({"trials": {"count": "many"}}, "trials.count: Input should be a valid integer"),
         ({"termination": [{"height_m": 0.5}]}, "termination[0]: missing 'kind'; known: exit,"),

@@ -33,8 +33,14 @@ def make(x, z=None, torque=None, dt=0.01):
     if z is not None:
         points[:, 1, 2] = z
     return Trajectory(
-        time_s=t, outcome="time_limit", reason="", wavelength_m=WAVELENGTH_M, period_s=PERIOD_S,
-        com_m=com, body_points_m=points, joint_torques_Nm=torque,
+        time_s=t,
+        outcome="time_limit",
+        reason="",
+        wavelength_m=WAVELENGTH_M,
+        period_s=PERIOD_S,
+        com_m=com,
+        body_points_m=points,
+        joint_torques_Nm=torque,
     )
 
 

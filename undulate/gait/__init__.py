@@ -1,4 +1,4 @@
-"""Gaits: the joint-angle patterns a controller is asked to track, and the body shapes they imply."""
+"""Gaits: the joint-angle patterns a controller tracks, and the body shapes they imply."""
 
 from undulate.gait.base import GaitSpec
 from undulate.gait.kinematics import chain_points_m

@@ -50,17 +50,23 @@ class SerpenoidGait(GaitSpec):
         factor = (n_joints + 1) / n_joints if self.finite_joint_correction else 1.0
         return 2.0 * math.pi * factor / n_joints
 
-    def _ramp(self, time_s: NDArray[np.floating]) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
+    def _ramp(
+        self, time_s: NDArray[np.floating]
+    ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
         """Amplitude envelope r(t) and its derivative [1/s]."""
         if self.ramp_in_cycles == 0:
             return np.ones_like(time_s), np.zeros_like(time_s)
         ramp_s = self.ramp_in_cycles * self.period_s
         u = np.clip(time_s / ramp_s, 0.0, 1.0)
         r = 0.5 - 0.5 * np.cos(math.pi * u)
-        dr = np.where((time_s > 0) & (time_s < ramp_s), 0.5 * math.pi / ramp_s * np.sin(math.pi * u), 0.0)
+        dr = np.where(
+            (time_s > 0) & (time_s < ramp_s), 0.5 * math.pi / ramp_s * np.sin(math.pi * u), 0.0
+        )
         return r, dr
 
-    def _phase(self, time_s: NDArray[np.floating], n_joints: int, phase_rad: float) -> NDArray[np.floating]:
+    def _phase(
+        self, time_s: NDArray[np.floating], n_joints: int, phase_rad: float
+    ) -> NDArray[np.floating]:
         m = np.arange(1, n_joints + 1)
         step = self.spatial_phase_step_rad(n_joints)
         return step * m[None, :] - self.omega_rad_s * time_s[:, None] + phase_rad

@@ -12,8 +12,8 @@ import numpy as np
 
 from undulate.scenario.loading import ScenarioError, set_path, validate_scenario
 from undulate.scenario.schema import Scenario
-from undulate.terrain.layout import TerrainLayout
 from undulate.termination.base import TerminationContext
+from undulate.terrain.layout import TerrainLayout
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,7 +103,9 @@ def initial_conditions(config: Configuration, rng: np.random.Generator) -> Initi
         if not math.isfinite(jitter):
             jitter = config.wavelength_m / 2.0
     phase = 2.0 * math.pi * phase_draw if trials.randomize_phase else 0.0
-    return InitialConditions(phase_rad=float(phase), com_x_m=float(trials.start_com_x_m + jitter * x_draw))
+    return InitialConditions(
+        phase_rad=float(phase), com_x_m=float(trials.start_com_x_m + jitter * x_draw)
+    )
 
 
 def configurations(scenario: Scenario) -> list[Configuration]:
@@ -116,7 +118,9 @@ def configurations(scenario: Scenario) -> list[Configuration]:
     if scenario.sweep.mode == "zip":
         lengths = {len(axis.values) for axis in axes}
         if len(lengths) != 1:
-            raise ScenarioError("sweep: zip mode needs every axis to have the same number of values")
+            raise ScenarioError(
+                "sweep: zip mode needs every axis to have the same number of values"
+            )
         points = list(zip(*(axis.values for axis in axes), strict=True))
     else:
         points = list(itertools.product(*(axis.values for axis in axes)))
@@ -125,10 +129,13 @@ def configurations(scenario: Scenario) -> list[Configuration]:
         data = copy.deepcopy(base)
         values = {}
         for axis, value in zip(axes, point, strict=True):
-            path: list[str | int] = [int(p) if p.isdigit() else p for p in axis.parameter.split(".")]
+            path: list[str | int] = [
+                int(p) if p.isdigit() else p for p in axis.parameter.split(".")
+            ]
             set_path(data, path, value, f"sweep parameter {axis.parameter!r}")
             values[axis.parameter] = value
-        source = f"{scenario.name} sweep point {index} ({', '.join(f'{k}={v}' for k, v in values.items())})"
+        shown = ", ".join(f"{k}={v}" for k, v in values.items())
+        source = f"{scenario.name} sweep point {index} ({shown})"
         result.append(Configuration(index, values, validate_scenario(data, source)))
     return result
 

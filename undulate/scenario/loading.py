@@ -14,7 +14,7 @@ from undulate.scenario.schema import Scenario
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot be used; the message names the file, the field and what was expected."""
+    """A scenario that cannot be used; the message names file, field and what is expected."""
 
 
 def _format_location(loc: Iterable[Any]) -> str:

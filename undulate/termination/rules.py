@@ -40,7 +40,9 @@ class FlipRule(TerminationRuleSpec):
     """The robot flipped out of the plane: any body point above `height_m` (paper: 15 cm)."""
 
     kind: Literal["flip"] = "flip"
-    height_m: float = Field(0.15, gt=0, description="height above the floor that ends the trial [m]")
+    height_m: float = Field(
+        0.15, gt=0, description="height above the floor that ends the trial [m]"
+    )
 
     def first_trigger(self, trajectory: Trajectory, context: TerminationContext) -> int | None:
         """First sample with a body point above the threshold."""
@@ -53,7 +55,9 @@ class TrappedRule(TerminationRuleSpec):
     """No net progress: x_cm(t) - x_cm(t - K T) below `min_progress_wavelengths` * lambda."""
 
     kind: Literal["trapped"] = "trapped"
-    window_cycles: float = Field(3.0, gt=0, description="window K over which progress is measured [cycles]")
+    window_cycles: float = Field(
+        3.0, gt=0, description="window K over which progress is measured [cycles]"
+    )
     min_progress_wavelengths: float = Field(
         0.25, description="least net advance over the window, in body wavelengths"
     )
@@ -68,11 +72,13 @@ class TrappedRule(TerminationRuleSpec):
         past = np.searchsorted(t, t - window_s, side="right") - 1
         valid = (t - t[0] >= window_s - 1e-9) & (past >= 0)
         progress = x - x[np.clip(past, 0, None)]
-        return _first_true(valid & (progress < self.min_progress_wavelengths * context.wavelength_m))
+        return _first_true(
+            valid & (progress < self.min_progress_wavelengths * context.wavelength_m)
+        )
 
 
 class OverloadRule(TerminationRuleSpec):
-    """A motor overloaded: some |torque| at or above `fraction_of_limit` for longer than `duration_s`."""
+    """A motor overloaded: some |torque| >= `fraction_of_limit` of the cap for `duration_s`."""
 
     kind: Literal["overload"] = "overload"
     duration_s: float = Field(1.0, gt=0, description="time at the limit that ends the trial [s]")

@@ -81,7 +81,9 @@ class AubryAndreTerrain(TerrainSpec):
         """The base lattice constant a [m]: as given, else half the body wavelength (paper)."""
         return self.base_spacing_m if self.base_spacing_m is not None else body_wavelength_m / 2.0
 
-    def layout(self, body_wavelength_m: float, rng: np.random.Generator | None = None) -> TerrainLayout:
+    def layout(
+        self, body_wavelength_m: float, rng: np.random.Generator | None = None
+    ) -> TerrainLayout:
         """Boulder positions and heights for the channel."""
         a = self.base_spacing(body_wavelength_m)
         radius = self.boulder_diameter_m / 2.0

@@ -14,7 +14,9 @@ class TerrainSpec(PluginSpec, abc.ABC):
     """A terrain section of the scenario; `layout` turns it into boulders and walls."""
 
     @abc.abstractmethod
-    def layout(self, body_wavelength_m: float, rng: np.random.Generator | None = None) -> TerrainLayout:
+    def layout(
+        self, body_wavelength_m: float, rng: np.random.Generator | None = None
+    ) -> TerrainLayout:
         """The course for a gait of body wavelength `body_wavelength_m` [m].
 
         `rng` is the trial's generator, for terrains that are random per trial; deterministic

@@ -59,7 +59,9 @@ class TerrainLayout:
         r = self.boulder_radii_m
         return np.sqrt(np.clip(r**2 - np.minimum(z, 0.0) ** 2, 0.0, None))
 
-    def height_at(self, x_m: NDArray[np.floating], y_m: NDArray[np.floating]) -> NDArray[np.floating]:
+    def height_at(
+        self, x_m: NDArray[np.floating], y_m: NDArray[np.floating]
+    ) -> NDArray[np.floating]:
         """Terrain surface height above the floor at points (x, y) [m] (0 where no boulder)."""
         x = np.asarray(x_m, dtype=float)[..., None]
         y = np.asarray(y_m, dtype=float)[..., None]
