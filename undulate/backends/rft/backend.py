@@ -181,12 +181,14 @@ class RFTBackend(Backend):
         x0 = np.array([start.com_x_m for start in starts])
         # The trial's gait phase enters the prescribed wave as y = b sin(k s + omega t - phase).
         wave_phase = -np.array([start.phase_rad for start in starts])
-        grid = self.integrate(config, model, x0, wave_phase)
         recording = config.scenario.recording
         duration = config.scenario.gait.duration_s
         n_samples = int(math.floor(duration * recording.rate_Hz + 1e-9)) + 1
         time_s = np.arange(n_samples) / recording.rate_Hz
-        x_rec = integrate.hermite_quintic(grid, time_s)
+        # A diverging trial becomes non-finite; `_record` marks it failed, the rest go on.
+        with np.errstate(over="ignore", invalid="ignore"):
+            grid = self.integrate(config, model, x0, wave_phase)
+            x_rec = integrate.hermite_quintic(grid, time_s)
         result = []
         for i, trial in enumerate(trials):
             trajectory = self._record(config, model, time_s, x_rec[:, i], wave_phase[i])

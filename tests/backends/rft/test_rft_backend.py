@@ -1,0 +1,211 @@
+"""The RFT backend as a backend: registry, scenarios, records, terrains, termination, options."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pytest
+
+from undulate import registry
+from undulate.api import validate
+from undulate.backends.base import BackendError, get_backend
+from undulate.backends.rft import RFTBackend
+from undulate.backends.rft.mapping import landscape_for
+from undulate.scenario import (
+    ScenarioError,
+    configurations,
+    initial_conditions,
+    load_scenario,
+    trial_specs,
+    validate_scenario,
+)
+from undulate.terrain.aubry_andre import AubryAndreTerrain
+from undulate.terrain.base import TerrainSpec
+from undulate.terrain.drag_landscape import DragLandscapeTerrain
+from undulate.testing import check_backend
+from undulate.trajectory import Outcome
+
+ROOT = Path(__file__).resolve().parents[3]
+SCENARIOS = [
+    ROOT / "scenarios" / f"rft_{name}.yaml" for name in ("golden", "beta_half", "beta_two_thirds")
+]
+
+
+def test_conformance_checks_pass_on_boulders_and_on_the_drag_landscape():
+    check_backend("rft")  # the default conformance scenario: aubry_andre boulders
+    check_backend("rft", SCENARIOS[0])
+
+
+def test_runs_the_golden_scenario_from_the_registry():
+    scenario = load_scenario(SCENARIOS[0], ["trials.count=3"])
+    backend_cls = get_backend("rft")
+    assert backend_cls is RFTBackend
+    configs = configurations(scenario)
+    for config in (configs[0], configs[6]):
+        trials = trial_specs(config)
+        records = backend_cls.for_configuration(config).run_trials(config, trials)
+        assert len(records) == 3
+        n_joints = config.scenario.robot.n_joints
+        rate = config.scenario.recording.rate_Hz
+        n_samples = int(round(config.scenario.gait.duration_s * rate)) + 1
+        for trial, record in zip(trials, records, strict=True):
+            start = initial_conditions(config, trial.rng())
+            assert record.attrs["backend"] == "rft"
+            assert record.attrs["config_index"] == config.index
+            assert record.attrs["trial_index"] == trial.trial_index
+            assert record.attrs["seed"] == trial.seed
+            assert record.outcome is Outcome.TIME_LIMIT and record.reason == "time_limit"
+            assert record.wavelength_m == config.wavelength_m
+            assert record.period_s == config.period_s
+            assert np.allclose(record.time_s, np.arange(n_samples) / rate)
+            assert record.com_m.shape == (n_samples, 3)
+            assert record.com_m[0, 0] == pytest.approx(start.com_x_m, abs=1e-15)
+            assert np.all(record.com_m[:, 1:] == 0)
+            assert record.body_points_m.shape == (n_samples, n_joints + 1, 3)
+            assert np.all(
+                record.body_points_m[:, 0, 0] > record.body_points_m[:, -1, 0]
+            )  # head first
+            assert record.joint_angles_rad.shape == (n_samples, n_joints)
+            assert record.joint_torques_Nm.shape == (n_samples, n_joints)
+            assert record.commanded_angles_rad is None
+            assert np.all(np.isfinite(record.joint_torques_Nm))
+
+
+def test_body_points_lie_on_the_prescribed_wave():
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=1"]))[0]
+    trial = trial_specs(config)[0]
+    backend = RFTBackend.for_configuration(config)
+    record = backend.run_trial(config, trial)
+    body = backend.model(config).body
+    phase = -initial_conditions(config, trial.rng()).phase_rad
+    s = record.body_points_m[..., 0] - record.com_m[:, :1]
+    expected = body.lateral_displacement_m(s, record.time_s[:, None], phase)
+    assert np.max(np.abs(record.body_points_m[..., 1] - expected)) < 1e-12
+    # Default amplitude: the gait's heading amplitude is the slope amplitude b k.
+    heading = config.scenario.gait.heading_amplitude_rad(config.scenario.robot.n_joints)
+    assert body.amplitude_m * body.k_per_m == pytest.approx(heading, rel=1e-12)
+
+
+def test_run_trial_is_one_row_of_run_trials():
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=3"]))[4]
+    backend = RFTBackend.for_configuration(config)
+    trials = trial_specs(config)
+    batch = backend.run_trials(config, trials)
+    single = backend.run_trial(config, trials[2])
+    for name in ("com_m", "body_points_m", "joint_angles_rad", "joint_torques_Nm"):
+        assert np.array_equal(getattr(single, name), getattr(batch[2], name))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_shipped_scenarios_sweep_gamma_over_delta_and_keep_the_full_record(path):
+    scenario = validate(path)
+    assert isinstance(scenario.terrain, DragLandscapeTerrain)
+    assert scenario.sweep.axes[0].parameter == "terrain.gamma_over_delta"
+    values = scenario.sweep.axes[0].values
+    assert values[0] == 0 and values[-1] == 2
+    assert scenario.trials.count >= 200
+    assert [rule.kind for rule in scenario.termination] == ["time_limit"]
+    assert "rft" in scenario.backends
+
+
+def test_boulders_map_to_drag_by_exposed_height():
+    """Gamma/Delta = h/s; each row's term is zero at its boulders, positive behind them (the
+    flank the body reaches first) and negative ahead."""
+    terrain = AubryAndreTerrain(
+        base_top_height_d=0.2, perturbing_top_height_d=0.5, perturbing_offset_m=0.01
+    )
+    landscape, delta, gamma, spacing = landscape_for(terrain, 0.31, boulder_drag_per_d=16.5)
+    assert (delta, gamma) == pytest.approx((16.5 * 0.2, 16.5 * 0.5))
+    assert gamma / delta == pytest.approx(0.5 / 0.2)
+    assert spacing == pytest.approx(0.155)
+    layout = terrain.layout(0.31)
+    for row, amplitude in ((0, delta), (1, gamma)):
+        term = row_term(landscape, row)
+        centers = layout.boulder_centers_m[layout.boulder_rows == row, 0][:5]
+        assert np.allclose(term(centers), 0.0, atol=1e-12 * amplitude)
+        assert np.all(term(centers - 1e-3) > 0) and np.all(term(centers + 1e-3) < 0)
+    flat = AubryAndreTerrain(perturbing_top_height_d=0.0)
+    assert landscape_for(flat, 0.31, 16.5)[0].n_terms == 1
+
+
+def row_term(landscape, index):
+    def term(x):
+        return landscape.amplitudes[index] * np.sin(
+            landscape.wavenumbers_per_m[index] * x + landscape.phases_rad[index]
+        )
+
+    return term
+
+
+def test_boulder_scenario_runs_with_the_mapped_drag():
+    scenario = load_scenario(ROOT / "scenarios" / "aa_golden.yaml", ["trials.count=2"])
+    config = configurations(scenario)[2]
+    records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
+    assert len(records) == 2
+    h = config.scenario.terrain.perturbing_top_height_d
+    assert records[0].attrs["gamma"] / records[0].attrs["delta"] == pytest.approx(h / 0.2)
+
+
+class _FlatTerrain(TerrainSpec):
+    kind: Literal["rft_test_flat"] = "rft_test_flat"
+
+    def layout(self, body_wavelength_m, rng=None):
+        return DragLandscapeTerrain().layout(body_wavelength_m, rng)
+
+
+def test_other_terrains_raise_a_one_line_backend_error():
+    registry.register("terrains", "rft_test_flat", _FlatTerrain)
+    try:
+        config = configurations(
+            validate_scenario({"terrain": {"kind": "rft_test_flat"}}, "flat terrain test")
+        )[0]
+        with pytest.raises(BackendError) as error:
+            RFTBackend.for_configuration(config).run_trials(config, trial_specs(config, 1))
+        message = str(error.value)
+        assert "rft_test_flat" in message and "\n" not in message
+    finally:
+        registry.unregister("terrains", "rft_test_flat")
+
+
+def test_trapped_rule_in_the_scenario_ends_the_trial(make_config):
+    config = make_config(
+        gamma_over_delta=2.0,
+        trials=3,
+        termination=[{"kind": "trapped"}, {"kind": "time_limit"}],
+    )
+    records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
+    for record in records:
+        assert record.outcome is Outcome.TERMINATED and record.reason == "trapped"
+        assert record.time_s[-1] < config.scenario.gait.duration_s
+        assert record.attrs["rft_localized"] is True  # classified on the full simulated run
+
+
+def test_a_diverging_trial_fails_without_stopping_the_others(make_config):
+    config = make_config(trials=2, rft={"amplitude_over_wavelength": 0.1})
+    data = config.scenario.resolved_dict()
+    data["terrain"]["delta"] = 1e308
+    config = configurations(validate_scenario(data, "overflow"))[0]
+    records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
+    assert [r.outcome for r in records] == [Outcome.FAILED, Outcome.FAILED]
+    assert all("diverged" in r.reason and "\n" not in r.reason for r in records)
+
+
+def test_options_are_strict_and_named_in_errors(tmp_path):
+    text = SCENARIOS[0].read_text().replace("steps_per_period: 64", "steps_per_periods: 64")
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=r"backends\.rft\.steps_per_periods"):
+        validate(path)
+
+
+def test_torque_scale_is_the_drag_coefficient(make_config):
+    one = make_config(trials=1, cycles=1.0)
+    three = make_config(trials=1, cycles=1.0, rft={"drag_coefficient_N_s_per_m2": 3.0})
+    a = RFTBackend.for_configuration(one).run_trials(one, trial_specs(one))[0]
+    b = RFTBackend.for_configuration(three).run_trials(three, trial_specs(three))[0]
+    assert np.allclose(b.joint_torques_Nm, 3.0 * a.joint_torques_Nm, rtol=1e-14, atol=0)
+    assert np.array_equal(a.com_m, b.com_m)
+    assert math.isfinite(float(np.max(np.abs(a.joint_torques_Nm))))
