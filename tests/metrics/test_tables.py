@@ -123,6 +123,18 @@ def test_missing_channels_make_their_metrics_nan_with_reasons():
     assert "torque_spectrum: this trajectory has no joint_torques_Nm channel" in row["undefined"]
 
 
+def test_a_trial_that_ends_in_its_first_period_gives_a_row_with_reasons():
+    record = full_trial(0, periods=0.02, outcome=Outcome.TERMINATED)  # 5 samples, 0.04 s
+    row = trial_metrics(record, duration_s=10 * PERIOD_S, plugins={})
+    travelled = 0.02 + 0.05 * np.sin(4 * np.pi * 0.02)  # X at the end, sway included
+    assert row["D_per_period_lambda"] == pytest.approx(travelled / 10)  # localized: held 10 periods
+    for column in ("gait_frequency_Hz", "P_broad_over_P0", "n_trap_episodes", "tracking_lag_s"):
+        assert math.isnan(row[column]), column
+    assert row["n_backward_events"] == 0  # a 0.02-period record shows no reversal
+    for group in ("gait_frequency_Hz:", "torque_spectrum:", "trapping:", "tracking_lag_s:"):
+        assert group in row["undefined"]
+
+
 def test_an_empty_record_and_all_failed_ensemble(configs):
     failed = trajectory(np.array([0.0]), outcome=Outcome.FAILED)
     row = trial_metrics(failed, plugins={})

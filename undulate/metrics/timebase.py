@@ -43,6 +43,8 @@ def gait_frequency_Hz(time_s: FloatArray, angles_rad: FloatArray) -> float:
     dt_s, x = block_average(*uniform_samples(time_s[run], angles[run]), ANALYSIS_RATE_HZ)
     x = x.T  # (N, n)
     n = x.shape[1]
+    if n < 8:
+        raise MetricUndefined(f"the joint angles span {n * dt_s:.3g} s: too short for a frequency")
     duration_s = n * dt_s
     x = x - x.mean(axis=1, keepdims=True)
     nfft = fft.next_fast_len(FREQUENCY_ZERO_PADDING * n, real=True)

@@ -74,6 +74,8 @@ def joint_tracking(
         dt_s, c = block_average(*uniform_samples(time_s[run], commanded[run]), rate_Hz)
         _, a = block_average(*uniform_samples(time_s[run], achieved[run]), rate_Hz)
         n = c.shape[0]
+        if n < 2:
+            return JointTracking(rms, lag)
         phase = 2.0 * np.pi * frequency_Hz * dt_s * np.arange(n)
         window = hann(n)
         basis = np.stack([window * np.cos(phase), -window * np.sin(phase)])  # (2, n)
