@@ -533,7 +533,9 @@ def figure_drag_landscape(run: _Run) -> Figure:
     from matplotlib.lines import Line2D
 
     if run.results.backend != "rft":
-        raise _Skip("only RFT runs have a drag landscape (this run's backend has boulders)")
+        raise _Skip(
+            f"only RFT runs have a drag landscape (this run's backend: {run.results.backend})"
+        )
     chosen = spread(run.chosen, 2)
     figure, axes = style.new_figure(len(chosen), height_in=1.6 * len(chosen) + 0.5)
     for ax, config in zip(axes, chosen, strict=True):

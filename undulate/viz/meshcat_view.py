@@ -303,6 +303,12 @@ def view_trajectory(
     indices, frame_times = frame_indices(trajectory.time_s, fps)
     frame_times = frame_times - frame_times[0]
     if trajectory.body_points_m is not None:
+        source = str(trajectory.attrs.get("body_points_source", ""))
+        if source.endswith("_kinematics"):
+            notes.append(
+                f"the body points come from {source.replace('_', ' ')} (the log has no "
+                "positions): the shape is the one the angles imply, placed at the origin"
+            )
         notes += _animate_modules(meshcat, trajectory, robot, indices, frame_times, fps)
     else:
         notes.append(
@@ -509,7 +515,7 @@ def _view_stored(
     **view: Any,
 ) -> TrajectoryView:
     """Show a stored trial; `per_trial()` gives the table the typical trial is chosen from."""
-    from undulate.viz.selection import trial_layout, typical_trial
+    from undulate.viz.selection import configuration_name, trial_layout, typical_trial
 
     by_index = {c.index: c for c in results.configurations}
     if config_index not in by_index:
@@ -529,7 +535,7 @@ def _view_stored(
     except KeyError as error:
         raise ViewError(str(error.args[0]) if error.args else str(error)) from None
     title = (
-        f"{results.scenario.name}: configuration {config_index} ({config.label()}), trial "
+        f"{results.scenario.name}: {configuration_name(config)}, trial "
         f"{trial_index}, {trajectory.attrs.get('backend', results.backend)}: "
         f"{trajectory.outcome.value} ({trajectory.reason})"
     )

@@ -20,7 +20,7 @@ from typing import Any
 from undulate.trajectory import MissingChannelError
 from undulate.viz.figures import FIGURES, RunLike, render_figures
 from undulate.viz.meshcat_view import DEFAULT_FPS, drag_anisotropy, view_trajectory
-from undulate.viz.selection import trial_layout, typical_trial
+from undulate.viz.selection import configuration_name, trial_layout, typical_trial
 
 REPORT_DIR = "report"
 #: The shared copy of the Meshcat viewer's script, beside the animations.
@@ -108,10 +108,7 @@ def _animations(results: RunLike, folder: Path, fps: float) -> tuple[str, list[s
             continue
         trajectory = results.trajectory(config.index, trial)
         name = f"config_{config.index:04d}_trial_{trial:06d}.html"
-        title = (
-            f"configuration {config.index} ({config.label()}), trial {trial}: "
-            f"{trajectory.outcome.value}"
-        )
+        title = f"{configuration_name(config)}, trial {trial}: {trajectory.outcome.value}"
         try:
             view = view_trajectory(
                 trajectory,
@@ -134,7 +131,8 @@ def _animations(results: RunLike, folder: Path, fps: float) -> tuple[str, list[s
             f'<section class="animation"><h3>{html.escape(title)}</h3>'
             f'<iframe src="{folder.name}/{name}" title="{html.escape(title)}" loading="lazy">'
             f'</iframe><p><a href="{folder.name}/{name}">open full window</a> · typical trial: '
-            f"the one whose travel distance is nearest the configuration's median</p>"
+            f"the one whose travel distance is nearest the configuration's median (the first "
+            f"trial, if the record has no positions)</p>"
             + (f"<ul>{remarks}</ul>" if remarks else "")
             + "</section>"
         )

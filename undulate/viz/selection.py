@@ -63,6 +63,11 @@ def trial_layout(config: Configuration, trial_index: int) -> TerrainLayout:
     return config.layout(rng)
 
 
+def configuration_name(config: Configuration) -> str:
+    """`configuration K (param=value, ...)`, or just `configuration K` when nothing is swept."""
+    return f"configuration {config.index}" + (f" ({config.label()})" if config.values else "")
+
+
 def resolved_value(config: Configuration, parameter: str) -> Any:
     """The value the validated scenario holds at a dotted path (beta "golden" -> 0.618...)."""
     node: Any = config.scenario
