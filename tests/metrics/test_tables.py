@@ -215,3 +215,24 @@ def test_registered_plugins_run_by_default(configs):
     assert "end_x__m" in row
     assert row["torque_load__peak_joint"] == 1  # built-in plugins: the head carries the torque
     assert "plugin body_excursion: this trajectory has no body_points_m channel" in row["undefined"]
+
+
+def test_a_shape_drawn_from_joint_angles_is_not_a_position(configs):
+    """A replayed joint log may carry body points from kinematics: no travel, no termination."""
+    from undulate.gait import chain_points_m
+
+    t = times(10)
+    log = trajectory(t, angles=True)
+    shape = chain_points_m(log.joint_angles_rad, 0.055)
+    log.body_points_m = np.concatenate([shape, np.zeros(shape.shape[:2] + (1,))], axis=2)
+    log.attrs.update(trial_index=0, body_points_source="joint_angle_kinematics")
+    row = trial_metrics(log, plugins={})
+    assert math.isnan(row["D_m"]) and math.isnan(row["D_per_period_lambda"])
+    assert "com_m" in row["undefined"]
+    _, per_config = build_tables([(configs[0], [log])], plugins={})
+    config_row = per_config.iloc[0]
+    assert math.isnan(config_row["termination_probability"])
+    assert "no trial has body positions" in config_row["undefined"]
+    measured = trajectory(t, angles=True)
+    measured.body_points_m = log.body_points_m + np.array([0.001, 0.0, 0.0]) * t[:, None, None]
+    assert trial_metrics(measured, plugins={})["D_m"] == pytest.approx(0.001 * t[-1])

@@ -362,6 +362,9 @@ def _configuration_row(
     valid = trial_rows[outcomes != Outcome.FAILED.value]
     if len(valid) == 0:
         row.undefined_because("all", "every trial failed")
+    elif not np.isfinite(valid["D_lambda"].to_numpy(dtype=float)).any():
+        # Without positions the exit and trapped rules could not be judged.
+        row.undefined_because("termination_probability", "no trial has body positions")
     else:
         values["termination_probability"] = values["n_terminated"] / len(valid)
     mean, std, n = _stats(valid["D_per_period_lambda"])

@@ -34,11 +34,14 @@ def center_of_mass_x_m(trajectory: Trajectory) -> tuple[FloatArray, str]:
     """(T,) center-of-mass x [m] and its source: "com_m", or "body_points_mean" without com_m.
 
     The mean of the module centers is the center of mass for the equal-mass modules of the
-    paper's robot; motion-capture logs carry points, not a center of mass.
+    paper's robot; motion-capture logs carry points, not a center of mass. Body points drawn from
+    joint angles (``attrs["body_points_source"]`` ending in "kinematics", as a replayed joint log
+    has) are a shape, not a position, and do not count.
     """
     if trajectory.com_m is not None:
         return np.asarray(trajectory.com_m[:, 0], dtype=float), "com_m"
-    if trajectory.body_points_m is not None:
+    drawn = str(trajectory.attrs.get("body_points_source", "")).endswith("kinematics")
+    if trajectory.body_points_m is not None and not drawn:
         return np.asarray(trajectory.body_points_m[:, :, 0], dtype=float).mean(
             axis=1
         ), "body_points_mean"
