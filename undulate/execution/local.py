@@ -15,6 +15,7 @@ Linux die with the parent (``PR_SET_PDEATHSIG``), so killing a run leaves no orp
 from __future__ import annotations
 
 import collections
+import contextlib
 import dataclasses
 import multiprocessing
 import os
@@ -100,13 +101,32 @@ def death_reason(exitcode: int | None) -> str:
     return f"worker died (exit code {exitcode})"
 
 
+#: Thread pools of numerical libraries, one thread each in a worker: a worker runs one trial
+#: on one core, and N workers with N threads each would fight over the cores (Dask's nannies
+#: set the same). A value the user exported is kept.
+SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def worker_environment() -> Iterator[None]:
+    """`SINGLE_THREADED` in os.environ while a worker starts (spawn copies the environment)."""
+    added = {key: value for key, value in SINGLE_THREADED.items() if key not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for key in added:
+            os.environ.pop(key, None)
+
+
 class _Worker:
     def __init__(self, context: Any) -> None:
         self.conn, child = context.Pipe(duplex=True)
         self.process = context.Process(
             target=_worker_main, args=(child, os.getpid()), daemon=True, name="undulate-worker"
         )
-        self.process.start()
+        with worker_environment():
+            self.process.start()
         child.close()
         self.queued: collections.deque[ShardTask] = collections.deque()  # [0] is running
         self.broken = False

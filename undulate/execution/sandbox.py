@@ -20,7 +20,7 @@ import sys
 import threading
 from multiprocessing.connection import Connection
 
-from undulate.execution.local import death_reason, die_with_parent
+from undulate.execution.local import SINGLE_THREADED, death_reason, die_with_parent
 from undulate.execution.shards import ShardResult, ShardTask, failed_result, one_line, run_shard
 
 _READY = b"ready"
@@ -48,6 +48,7 @@ class Sandbox:
                 ],
                 pass_fds=(theirs.fileno(),),
                 stdin=subprocess.DEVNULL,
+                env={**SINGLE_THREADED, **os.environ},
             )
         finally:
             theirs.close()

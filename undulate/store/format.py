@@ -111,7 +111,7 @@ def _write_channel(group: Any, name: str, values: Any) -> None:
         options = {
             "chunks": _chunks(array.shape),
             "compression": "gzip",
-            "compression_opts": 4,
+            "compression_opts": 1,  # level 4 saves 2 % of the bytes for 15 % more time
             "shuffle": True,
             "fletcher32": True,
         }

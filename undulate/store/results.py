@@ -167,9 +167,12 @@ class RunResults:
 
         paths = [self.run_dir / name for name in TABLE_FILES]
         fresh = self._tables_mark is not None and self._tables_mark.get("n_stored") == self.n_stored
-        if fresh and all(p.exists() for p in paths):
-            return pd.read_csv(paths[0]), pd.read_csv(paths[1])
         metrics = metrics_module()
+        if fresh and all(p.exists() for p in paths):
+            if metrics is not None and hasattr(metrics, "read_tables"):
+                per_trial, per_config = metrics.read_tables(self.run_dir)
+                return per_trial, per_config
+            return pd.read_csv(paths[0]), pd.read_csv(paths[1])
         if metrics is not None:
             per_trial, per_config = metrics.build_tables(self.groups())
             return per_trial, per_config

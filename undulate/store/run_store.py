@@ -445,7 +445,7 @@ class RunStore:
         for directory in (run_dir / SHARDS_DIR).glob("c*"):
             remove_temporaries(directory)
         (run_dir / SHARDS_DIR).mkdir(exist_ok=True)
-        info, scenario, _, _ = read_run(run_dir)
+        info, scenario = _read_head(run_dir)
         records, tables = _load_manifest(run_dir)
         records, changed = reconcile(run_dir, records, repair=True)
         store = cls(run_dir, lock, info, scenario, records, tables)
