@@ -27,8 +27,9 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console()
-errors = Console(stderr=True)
+# Piped output (logs, CI) gets a wide table instead of rich's 80-column default.
+console = Console(width=None if sys.stdout.isatty() else 160)
+errors = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
 
 EXIT_FAILED_TRIALS = 1
 EXIT_BAD_INPUT = 2
@@ -106,25 +107,70 @@ def _describe(obj: Any) -> str:
     return str(text).strip().splitlines()[0] if str(text).strip() else ""
 
 
-def _summary_table(per_config: Any, title: str) -> Table:
-    """The per-configuration summary as a rich table, using the metrics' summary columns."""
-    from undulate.metrics import SUMMARY_COLUMNS
+#: Short headers for the summary table; a column whose every value is NaN is not shown.
+_LABELS = {
+    "config_index": "config",
+    "n_trials": "trials",
+    "D_per_period_mean_lambda": "D/period [λ]",
+    "D_per_period_std_lambda": "± std [λ]",
+    "termination_probability": "P(terminated)",
+    "msd_exponent": "MSD exponent b",
+    "alpha": "α",
+    "P_broad_over_P0_mean": "P_broad/P_0",
+    "tracking_rms_error_mean_rad": "tracking RMS [rad]",
+    "tracking_lag_mean_s": "lag [s]",
+    "gait_frequency_mean_Hz": "gait freq. [Hz]",
+    "trapped_fraction_mean": "time trapped",
+    "n_failed": "failed",
+}
+#: Shown beside the summary columns where the run has them: joint logs, RFT traps, failures.
+_EXTRA_COLUMNS = (
+    "trapped_fraction_mean",
+    "tracking_rms_error_mean_rad",
+    "tracking_lag_mean_s",
+    "gait_frequency_mean_Hz",
+    "n_failed",
+)
 
-    columns = [c for c in per_config.columns if c in SUMMARY_COLUMNS or c.count(".") > 0]
-    ordered = [c for c in per_config.columns if c.count(".") > 0 and c in columns]
-    ordered += [c for c in SUMMARY_COLUMNS if c in per_config.columns and c not in ordered]
+
+def _summary_table(per_config: Any, title: str) -> Table:
+    """The per-configuration summary: sweep values, then the metrics' summary columns."""
+    from undulate.metrics import summary_table
+
+    shown = summary_table(per_config)
+    for column in _EXTRA_COLUMNS:
+        if column in per_config.columns:
+            shown[column] = per_config[column].to_numpy()
+    if (
+        "tracking_rms_error_mean_rad" not in shown
+        or shown["tracking_rms_error_mean_rad"].isna().all()
+    ):
+        shown = shown.drop(columns="gait_frequency_mean_Hz", errors="ignore")
+    keep = [c for c in shown.columns if shown[c].notna().any()]
+    keep = [c for c in keep if c not in ("n_failed", "trapped_fraction_mean") or shown[c].any()]
+    shown = shown[keep]
     table = Table(title=title)
-    for column in ordered:
-        table.add_column(column.split(".")[-1] if "." in column else column, justify="right")
-    for _, row in per_config.iterrows():
-        table.add_row(*(_cell(row[c]) for c in ordered))
+    for column in shown.columns:
+        table.add_column(_LABELS.get(column, column.rsplit(".", 1)[-1]), justify="right")
+    for _, row in shown.iterrows():
+        table.add_row(*(_cell(value) for value in row))
     return table
 
 
 def _cell(value: Any) -> str:
     if isinstance(value, float):
-        return "nan" if value != value else f"{value:.3g}"
+        return "—" if value != value else f"{value:.3g}"
     return str(value)
+
+
+def _config_line(config: Any, rows: Any) -> str:
+    """One line when a configuration completes: its label and its headline numbers."""
+    row = rows.iloc[0]
+    parts = [f"configuration {config.index} ({config.label()}) done:"]
+    for column in ("D_per_period_mean_lambda", "termination_probability", "msd_exponent"):
+        if column in rows.columns and row[column] == row[column]:
+            parts.append(f"{_LABELS[column]} {row[column]:.3g}")
+    return "  ".join(parts)
 
 
 @app.command()
@@ -179,7 +225,7 @@ def run(
         out_dir = out or Path("runs") / f"{scenario.stem}-{backend}"
 
         def on_config_complete(config: Any, rows: Any) -> None:
-            console.print(_summary_table(rows, f"configuration {config.index}: {config.label()}"))
+            console.print(_config_line(config, rows), highlight=False)
 
         results = api.run(
             scenario,
