@@ -9,7 +9,7 @@ import pytest
 
 from undulate.metrics import msd_curve, position_in_wavelengths, protocol_duration_s
 from undulate.store import load_run
-from undulate.viz import FIGURES, FigureSkipped, render_figures, write_figures
+from undulate.viz import FIGURES, FigureSkipped, render_figures, style, write_figures
 from undulate.viz import figures as figures_module
 from undulate.viz.selection import typical_trial
 
@@ -127,11 +127,14 @@ def test_chosen_configurations_are_the_ones_drawn(swept_run) -> None:
 
 def test_fig4b_draws_the_papers_drag_landscape_for_an_rft_run(rft_run, tmp_path) -> None:
     results = load_run(rft_run)
-    produced = render_figures(results, tmp_path)
-    assert set(produced.written) == set(FIGURES)  # an RFT run has every figure's data
-    assert_not_empty(*produced.written["fig4b_drag_landscape"])
-
-    figure = figures_module.figure_drag_landscape(figures_module._Run(results, None))
+    run = figures_module._Run(results, None)
+    for _, builder in FIGURES.values():
+        builder(run)  # an RFT run has every figure's data: none is skipped
+    figure = figures_module.figure_drag_landscape(run)
+    with style.figure_context():
+        figure.savefig(tmp_path / "f.png", dpi=style.PNG_DPI)
+        figure.savefig(tmp_path / "f.svg")
+    assert_not_empty(tmp_path / "f.png", tmp_path / "f.svg")
     panels = [ax for ax in figure.axes if ax.get_ylabel().startswith("drag anisotropy")]
     assert len(panels) == 2
     for ax, config in zip(panels, results.configurations, strict=True):
