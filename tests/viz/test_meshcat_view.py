@@ -14,6 +14,7 @@ from undulate.trajectory import MissingChannelError
 from undulate.viz.meshcat_view import (
     ViewError,
     frame_indices,
+    hold_last_finite,
     module_frames,
     view_run,
     view_trajectory,
@@ -260,3 +261,30 @@ def test_run_viewer_shows_each_configuration_as_it_completes(tmp_path) -> None:
         assert view.meshcat is viewer.meshcat and view.url == viewer.url
         assert view.duration_s == pytest.approx(3 * 2.0, abs=0.05)  # 3 cycles of 2 s
     assert viewer.meshcat.HasPath("/undulate/robot/module_09")
+
+
+def test_gaps_hold_each_points_last_known_position() -> None:
+    points = np.arange(5 * 2 * 3, dtype=float).reshape(5, 2, 3)
+    points[0, 0] = np.nan  # missing before it is first seen: its first known position
+    points[2:4, 1, 2] = np.nan  # one coordinate lost for two frames: the whole point is held
+    held, gaps = hold_last_finite(points)
+    np.testing.assert_array_equal(held[0, 0], points[1, 0])
+    np.testing.assert_array_equal(held[2, 1], points[1, 1])
+    np.testing.assert_array_equal(held[3, 1], points[1, 1])
+    np.testing.assert_array_equal(held[4], points[4])
+    assert gaps == 3
+
+
+@pytest.mark.drake
+def test_a_record_with_gaps_is_drawn_with_the_last_known_pose(config, tmp_path) -> None:
+    trajectory = synthetic_trajectory(config, TrialSpec(0, 0, 3))
+    trajectory.body_points_m[100:150, 4] = np.nan  # an occluded marker
+    trajectory.body_points_m[:, 9] = np.nan  # one never seen
+    view = view_trajectory(
+        trajectory, config.layout(), config.scenario.robot, html_path=tmp_path / "g.html"
+    )
+    assert any("gaps" in note for note in view.notes)
+    assert any("[9] are never seen" in note for note in view.notes)
+    tracks = animation_tracks(view.html_path.read_text())
+    assert "/undulate/robot/module_09" not in tracks
+    assert np.isfinite(tracks["/undulate/robot/module_04"][".position"]).all()

@@ -126,6 +126,25 @@ def frame_indices(
     return np.where(nearer_left, left, right).astype(np.intp), frame_times
 
 
+def hold_last_finite(points_m: NDArray[np.floating]) -> tuple[NDArray[np.floating], int]:
+    """Fill gaps (NaN samples, e.g. occluded markers) with each point's last known position.
+
+    Args:
+        points_m: (F, P, 3) positions [m]; a point is missing in a frame if any coordinate is NaN.
+
+    Returns:
+        (F, P, 3) positions with every gap held at the point's previous position (its first
+        known one before it was first seen), and the number of frames that had a gap. A point
+        never seen stays NaN.
+    """
+    finite = np.isfinite(points_m).all(axis=-1)
+    frames = np.arange(points_m.shape[0])[:, None]
+    last = np.maximum.accumulate(np.where(finite, frames, -1), axis=0)
+    last = np.where(last < 0, finite.argmax(axis=0)[None, :], last)
+    held = np.take_along_axis(points_m, last[..., None], axis=0)
+    return held, int((~finite).any(axis=1).sum())
+
+
 def _rgba(values: Sequence[float]) -> Any:
     from pydrake.geometry import Rgba
 
@@ -347,7 +366,14 @@ def _animate_modules(
 
     assert trajectory.body_points_m is not None
     notes = []
-    points = np.array(trajectory.body_points_m[indices], dtype=float)
+    points, gaps = hold_last_finite(np.array(trajectory.body_points_m[indices], dtype=float))
+    seen = np.isfinite(points).all(axis=(0, 2))
+    if not seen.any():
+        raise MissingChannelError(["body_points_m (every sample is NaN)"], _source(trajectory))
+    if gaps:
+        notes.append(f"{gaps} frames have gaps in the body points: the last known pose is held")
+    if not seen.all():
+        notes.append(f"body points {np.flatnonzero(~seen).tolist()} are never seen: not drawn")
     n_points = points.shape[1]
     if n_points != robot.n_modules:
         notes.append(
@@ -362,8 +388,9 @@ def _animate_modules(
     else:
         rotations = np.broadcast_to(np.eye(3), (*points.shape[:2], 3, 3))
     box = Box(robot.module_length_m, robot.module_width_m, robot.module_height_m)
-    paths = [f"{ROOT}/robot/module_{i:02d}" for i in range(n_points)]
-    for i, path in enumerate(paths):
+    shown = np.flatnonzero(seen)
+    paths = {i: f"{ROOT}/robot/module_{i:02d}" for i in shown}
+    for i, path in paths.items():
         meshcat.SetObject(path, box, _rgba(HEAD_RGBA if i == 0 else MODULE_RGBA))
         meshcat.SetTransform(path, _transform(rotations[0, i], points[0, i]))
     _record(
@@ -376,7 +403,7 @@ def _animate_modules(
                 _transform(rotations[frame, i], points[frame, i]),
                 time_in_recording=time_s,
             )
-            for i, path in enumerate(paths)
+            for i, path in paths.items()
         ],
     )
     return notes
@@ -393,7 +420,9 @@ def _animate_com(
     from pydrake.geometry import Sphere
 
     assert trajectory.com_m is not None
-    com = np.array(trajectory.com_m[indices], dtype=float)
+    com = hold_last_finite(np.array(trajectory.com_m[indices], dtype=float)[:, None, :])[0][:, 0]
+    if not np.isfinite(com).all():
+        raise MissingChannelError(["com_m (every sample is NaN)"], _source(trajectory))
     com[..., 2] = np.maximum(np.nan_to_num(com[..., 2]), robot.module_height_m / 2.0)
     path = f"{ROOT}/robot/com"
     meshcat.SetObject(path, Sphere(robot.module_width_m), _rgba(COM_RGBA))
