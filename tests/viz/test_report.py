@@ -85,3 +85,19 @@ def test_a_page_without_the_bundle_keeps_its_scripts(tmp_path) -> None:
     page = "<html><script>var x = 1;</script></html>"
     assert share_script(page, tmp_path) == page
     assert not (tmp_path / SCRIPT_FILE).exists()
+
+
+def test_without_drake_the_report_has_everything_but_the_animations(
+    joint_log_run, swept_run, tmp_path, monkeypatch
+) -> None:
+    import sys
+
+    from undulate.viz import MeshcatUnavailable, view_run
+
+    monkeypatch.setitem(sys.modules, "pydrake", None)  # as if Drake were not installed
+    monkeypatch.setitem(sys.modules, "pydrake.geometry", None)
+    page = write_report(joint_log_run, out_dir=tmp_path / "report").read_text()
+    assert "no animations" in page and "undulate[drake]" in page
+    assert "<iframe" not in page and "<img" in page
+    with pytest.raises(MeshcatUnavailable, match="pip install"):
+        view_run(swept_run, 0)

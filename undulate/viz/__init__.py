@@ -6,6 +6,7 @@ Meshcat calls belong in the thread that created the Meshcat, after the trials ha
 
 from undulate.viz.figures import FIGURES, FigureSet, FigureSkipped, render_figures, write_figures
 from undulate.viz.meshcat_view import (
+    MeshcatUnavailable,
     RunViewer,
     TrajectoryView,
     ViewError,
@@ -18,6 +19,7 @@ __all__ = [
     "FIGURES",
     "FigureSet",
     "FigureSkipped",
+    "MeshcatUnavailable",
     "RunViewer",
     "TrajectoryView",
     "ViewError",

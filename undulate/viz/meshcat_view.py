@@ -74,6 +74,22 @@ class TrajectoryView:
     duration_s: float
 
 
+class MeshcatUnavailable(ImportError):
+    """Drake (which provides Meshcat) is not installed."""
+
+
+def new_meshcat() -> Any:
+    """A new `pydrake.geometry.Meshcat` serving on the first free port from 7000."""
+    try:
+        from pydrake.geometry import Meshcat
+    except ImportError as error:
+        raise MeshcatUnavailable(
+            f"the 3D views use Drake's Meshcat, and Drake is not installed ({error}); "
+            "install it with: pip install 'undulate[drake]'"
+        ) from None
+    return Meshcat()
+
+
 def module_frames(body_points_m: NDArray[np.floating]) -> NDArray[np.floating]:
     """Orientation of each module from the module centers of a chain.
 
@@ -306,9 +322,7 @@ def view_trajectory(
     if trajectory.body_points_m is None and trajectory.com_m is None:
         raise MissingChannelError(["body_points_m", "com_m"], _source(trajectory))
     if meshcat is None:
-        from pydrake.geometry import Meshcat
-
-        meshcat = Meshcat()
+        meshcat = new_meshcat()
     meshcat.Delete(ROOT)
     meshcat.DeleteRecording()
     meshcat.SetProperty("/Grid", "visible", False)
@@ -591,9 +605,7 @@ class RunViewer:
         self, run_dir: str | Path, *, meshcat: Any | None = None, fps: float = DEFAULT_FPS
     ):
         if meshcat is None:
-            from pydrake.geometry import Meshcat
-
-            meshcat = Meshcat()
+            meshcat = new_meshcat()
         self.run_dir = Path(run_dir)
         self.meshcat = meshcat
         self.fps = fps

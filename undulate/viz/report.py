@@ -19,7 +19,13 @@ from typing import Any
 
 from undulate.trajectory import MissingChannelError
 from undulate.viz.figures import FIGURES, RunLike, render_figures
-from undulate.viz.meshcat_view import DEFAULT_FPS, drag_anisotropy, view_trajectory
+from undulate.viz.meshcat_view import (
+    DEFAULT_FPS,
+    MeshcatUnavailable,
+    drag_anisotropy,
+    new_meshcat,
+    view_trajectory,
+)
 from undulate.viz.selection import configuration_name, trial_layout, typical_trial
 
 REPORT_DIR = "report"
@@ -90,12 +96,13 @@ def _outcomes(results: RunLike) -> str:
 
 def _animations(results: RunLike, folder: Path, fps: float) -> tuple[str, list[str]]:
     """An iframe per configuration showing its typical trial; notes for those not shown."""
-    from pydrake.geometry import Meshcat
-
+    try:
+        meshcat = new_meshcat()
+    except MeshcatUnavailable as error:
+        return "", [f"no animations: {error}"]
     folder.mkdir(parents=True, exist_ok=True)
     stale = folder / SCRIPT_FILE
     stale.unlink(missing_ok=True)
-    meshcat = Meshcat()
     parts, notes = [], []
     present = (
         set(results.per_config["config_index"].astype(int)) if len(results.per_config) else set()
