@@ -56,10 +56,11 @@ class RFTOptions(StrictModel):
         1.0, gt=0, description="longitudinal drag coefficient C_L [N·s/m²]; torques scale with it"
     )
     boulder_drag_per_d: float = Field(
-        18.75,
+        16.5,
         ge=0,
-        description="aubry_andre terrains only: drag contrast per exposed boulder height in "
-        "units of d, Delta = kappa s/d and Gamma = kappa h/d [-]",
+        description="aubry_andre terrains only: drag contrast kappa per exposed boulder height in "
+        "units of d, Delta = kappa s/d and Gamma = kappa h/d [-]; 16.5 gives the paper's base "
+        "row (s = 0.2 d) the rft scenarios' Delta = 3.3",
     )
     localization: TrappedRule = Field(
         default_factory=TrappedRule,
