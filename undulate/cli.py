@@ -8,6 +8,7 @@ written. A run in which some trials failed exits with status 1 after finishing t
 from __future__ import annotations
 
 import sys
+import time
 import warnings
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
@@ -217,15 +218,24 @@ def run(
     from undulate import api
 
     extra = list(overrides or [])
-    if visualize:
-        extra.append(f"backends.{backend}.visualize=true")
-        workers = 1
+    viewer: Any = None
     try:
+        live = visualize and "visualize" in api.resolve_backend(backend).Options.model_fields
+        if live:  # the backend draws each trial itself as it runs, in this process
+            extra.append(f"backends.{backend}.visualize=true")
+            workers = 1
         api.validate(scenario, extra)
         out_dir = out or Path("runs") / f"{scenario.stem}-{backend}"
+        if visualize and not live:  # show each configuration's typical trial once it is stored
+            from undulate.viz import RunViewer
+
+            viewer = RunViewer(out_dir)
+            console.print(f"Meshcat: {viewer.url}", highlight=False)
 
         def on_config_complete(config: Any, rows: Any) -> None:
             console.print(_config_line(config, rows), highlight=False)
+            if viewer is not None:
+                viewer(config, rows)
 
         results = api.run(
             scenario,
@@ -247,17 +257,31 @@ def run(
             "[yellow]interrupted:[/] finished trials are kept; run the same command to resume"
         )
         raise typer.Exit(EXIT_INTERRUPTED) from None
-    _report_run(results)
+    _report_run(results, hold=viewer is not None)
 
 
-def _report_run(results: Any) -> None:
+def _report_run(results: Any, hold: bool = False) -> None:
     console.print(_summary_table(results.per_config, f"{results.scenario.name}: summary"))
     console.print(f"run directory: {results.run_dir}", highlight=False)
+    if hold:
+        _wait_for_interrupt("the Meshcat view stays open")
     failed = int((results.per_trial["outcome"] == "failed").sum()) if len(results.per_trial) else 0
     if failed:
         reasons = results.per_trial.loc[results.per_trial["outcome"] == "failed", "reason"]
         errors.print(f"[red]{failed} trial(s) failed[/]; first reason: {reasons.iloc[0]}")
         raise typer.Exit(EXIT_FAILED_TRIALS)
+
+
+def _wait_for_interrupt(what: str) -> None:
+    """Keep the process (and its Meshcat server) alive until Ctrl-C, unless not interactive."""
+    if not sys.stdin.isatty():
+        return
+    console.print(f"{what}; press Ctrl-C to quit", highlight=False)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
 
 
 @app.command()
@@ -277,6 +301,82 @@ def resume(
         errors.print("[yellow]interrupted:[/] finished trials are kept")
         raise typer.Exit(EXIT_INTERRUPTED) from None
     _report_run(results)
+
+
+RunDir = Annotated[Path, typer.Argument(help="A run directory written by `undulate run`.")]
+
+
+@app.command()
+def view(
+    run_dir: RunDir,
+    config: Annotated[
+        int, typer.Option("--config", help="Configuration index (see the summary).")
+    ] = 0,
+    trial: Annotated[
+        int | None, typer.Option("--trial", help="Trial index (default: the typical trial).")
+    ] = None,
+    html: Annotated[
+        Path | None,
+        typer.Option(help="Write a self-contained HTML animation here instead of serving it."),
+    ] = None,
+) -> None:
+    """Replay a recorded trajectory of any backend in Meshcat, or write it as one HTML file."""
+    from undulate.viz import MeshcatUnavailable, ViewError, view_run
+
+    try:
+        shown = view_run(run_dir, config, trial, html_path=html)
+    except (ViewError, MeshcatUnavailable, FileNotFoundError, ScenarioError) as error:
+        _bad_input(str(error))
+    for note in shown.notes:
+        console.print(f"note: {note}", highlight=False)
+    if html is not None:
+        console.print(f"wrote {shown.html_path}", highlight=False)
+        return
+    console.print(f"Meshcat: {shown.url}", highlight=False)
+    _wait_for_interrupt("serving the animation")
+
+
+@app.command()
+def report(
+    run_dir: RunDir,
+    out: Annotated[
+        Path | None, typer.Option(help="Folder for the report (default: RUN_DIR/report).")
+    ] = None,
+) -> None:
+    """Write the run's figures and one shareable HTML page (no server, no network needed)."""
+    from undulate.viz import write_report
+
+    try:
+        page = write_report(run_dir, out_dir=out)
+    except (FileNotFoundError, ScenarioError) as error:
+        _bad_input(str(error))
+    console.print(f"wrote {page}", highlight=False)
+
+
+@app.command()
+def compare(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories, one per backend.")],
+    out: Annotated[
+        Path, typer.Option(help="Folder for comparison.csv and one figure per metric.")
+    ] = Path("comparison"),
+    metric: Annotated[
+        list[str] | None,
+        typer.Option("--metric", help="A per-configuration column to compare (repeatable)."),
+    ] = None,
+) -> None:
+    """Put the same scenario's results from several runs (backends) side by side."""
+    from undulate.compare import compare_runs, write_comparison
+
+    if len({path.resolve() for path in run_dirs}) < len(run_dirs):
+        _bad_input("compare: a run directory is given more than once")
+    try:
+        table = compare_runs(run_dirs, metric or None)
+        written = write_comparison(run_dirs, out, metric or None)
+    except (FileNotFoundError, ScenarioError, ValueError) as error:
+        _bad_input(str(error))
+    with_width = Console(width=max(console.width, 40 + 14 * len(table.columns)))
+    with_width.print(table.to_string(float_format=lambda v: f"{v:.3g}"), highlight=False)
+    console.print(f"wrote {len(written)} files to {out}", highlight=False)
 
 
 def main() -> None:
