@@ -86,7 +86,7 @@ def main() -> None:
     steps_per_period = scenario.backends["rft"]["steps_per_period"]
     print(
         f"rft_golden: {args.trials} trials x {scenario.gait.cycles:g} periods, "
-        f"engine {args.engine}, {steps_per_period} steps/period, reference x{args.fine}, "
+        f"engine {args.engine}, at least {steps_per_period} steps/period, reference x{args.fine}, "
         f"median of {args.repeats} runs"
     )
     if args.engine == "numba":
@@ -97,8 +97,8 @@ def main() -> None:
         backend.integrate(config, backend.model(config), x0, phase)
         print(f"first call (numba import, cached compile): {time.perf_counter() - wall:.2f} s")
     header = (
-        f"{'Gamma/Delta':>11} {'wall s':>8} {'cpu s':>8} {'+interp s':>9} {'trial-steps/s':>14} "
-        f"{'max err/lam':>12} {'p99 err/lam':>12}"
+        f"{'Gamma/Delta':>11} {'steps/T':>7} {'wall s':>8} {'cpu s':>8} {'+interp s':>9} "
+        f"{'trial-steps/s':>14} {'max err/lam':>12} {'p99 err/lam':>12}"
     )
     if args.baseline:
         header += f" {'rk4 wall s':>10} {'rk4 max err':>11}"
@@ -108,8 +108,8 @@ def main() -> None:
         model = backend.model(config)
         x0, phase = starts(config, args.trials)
         duration = config.scenario.gait.duration_s
-        step, n_steps = integrate.steps_for(duration, config.period_s, steps_per_period)
         rate = config.scenario.recording.rate_Hz
+        step, n_steps = integrate.steps_for(duration, config.period_s, steps_per_period, rate)
         t_rec = np.arange(int(math.floor(duration * rate + 1e-9)) + 1) / rate
 
         run = functools.partial(backend.integrate, config, model, x0, phase)
@@ -120,10 +120,12 @@ def main() -> None:
         fine_config = config.scenario.model_copy(deep=True)
         fine_config.backends["rft"]["steps_per_period"] = steps_per_period * args.fine
         fine_backend = RFTBackend(RFTBackend.options_from(fine_config.backends["rft"]))
-        reference = fine_backend.integrate(config, model, x0, phase).x_m[:: args.fine]
+        fine_grid = fine_backend.integrate(config, model, x0, phase)
+        reference = integrate.hermite_quintic(fine_grid, grid.t_s)  # interpolation error ~1e-12
         per_trial = np.max(np.abs(grid.x_m - reference), axis=0) / config.wavelength_m
         line = (
-            f"{config.values['terrain.gamma_over_delta']:>11g} {wall:>8.3f} {cpu:>8.3f} "
+            f"{config.values['terrain.gamma_over_delta']:>11g} "
+            f"{n_steps / config.scenario.gait.cycles:>7g} {wall:>8.3f} {cpu:>8.3f} "
             f"{wall_all:>9.3f} {args.trials * n_steps / wall:>14.3g} "
             f"{per_trial.max():>12.2e} {np.percentile(per_trial, 99):>12.2e}"
         )
@@ -134,7 +136,6 @@ def main() -> None:
             )
             rk4_wall, _, rk4 = timed(baseline, 1)
             fine_t = np.linspace(0.0, duration, rk4_steps + 1)
-            fine_grid = fine_backend.integrate(config, model, x0, phase)
             fine_at = integrate.hermite_quintic(fine_grid, fine_t)
             rk4_error = np.max(np.abs(rk4 - fine_at)) / config.wavelength_m
             line += f" {rk4_wall:>10.3f} {rk4_error:>11.2e}"

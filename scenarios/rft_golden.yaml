@@ -40,8 +40,9 @@ sweep:
       values: [0.0, 0.25, 0.5, 0.625, 0.75, 0.875, 1.0, 1.25, 1.5, 2.0]
 backends:
   rft:
-    # 64 DOP853 steps per period keep positions within 1e-6 lambda of a fine-step reference
-    # (benchmarks/bench_rft.py).
+    # At least 64 DOP853 steps per period keep positions within 1e-6 lambda of a fine-step
+    # reference (benchmarks/bench_rft.py); the backend rounds up to 80 here, so that each of
+    # the 40 samples per period is a step end.
     steps_per_period: 64
     localization:
       kind: trapped

@@ -94,18 +94,25 @@ def test_compiled_kernel_numpy_closed_form_and_quadrature_agree(
 def test_default_step_is_within_a_millionth_of_a_wavelength(
     make_config, run_grid, gamma_over_delta
 ):
-    """64 steps per period against 256: the default step's error, transition included."""
-    config = make_config(gamma_over_delta=gamma_over_delta, trials=200, b_over_lambda=0.184)
+    """64 steps per period against 256: the default step's error, transition included.
+
+    The recording rate is chosen not to divide the run, so the step count is not rounded up
+    to the samples (`integrate.steps_for`) and exactly 64 steps per period are tested.
+    """
+    common = {"gamma_over_delta": gamma_over_delta, "trials": 200, "b_over_lambda": 0.184}
+    config = make_config(rate_Hz=19.93, **common)
     _, _, coarse = run_grid(config)
-    fine_config = make_config(
-        gamma_over_delta=gamma_over_delta,
-        trials=200,
-        b_over_lambda=0.184,
-        rft={"steps_per_period": 256},
-    )
-    _, _, fine = run_grid(fine_config)
+    assert coarse.t_s.size == 641
+    _, _, fine = run_grid(make_config(rate_Hz=19.93, rft={"steps_per_period": 256}, **common))
     error = np.max(np.abs(coarse.x_m - fine.x_m[::4])) / config.wavelength_m
     assert error < 1e-6
+
+
+def test_steps_are_rounded_up_to_land_on_every_sample():
+    assert integrate.steps_for(20.0, 2.0, 64, 20.0) == (20.0 / 800, 800)  # 400 samples
+    assert integrate.steps_for(20.0, 2.0, 64, 500.0) == (20.0 / 640, 640)  # denser: interpolate
+    assert integrate.steps_for(20.0, 2.0, 64, 19.93) == (20.0 / 640, 640)  # samples do not divide
+    assert integrate.steps_for(20.0, 2.0, 64, None) == (20.0 / 640, 640)
 
 
 def test_numpy_engine_is_used_without_numba(make_config, monkeypatch):

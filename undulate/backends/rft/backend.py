@@ -44,7 +44,11 @@ class RFTOptions(StrictModel):
     )
     body_length_wavelengths: float = Field(1.0, gt=0, description="body length L / lambda [-]")
     steps_per_period: int = Field(
-        64, ge=4, le=1_000_000, description="fixed integration steps per gait period [-]"
+        64,
+        ge=4,
+        le=1_000_000,
+        description="least number of fixed integration steps per gait period [-]; rounded up "
+        "so that each recording sample is a step end when the recording is coarser",
     )
     rhs: Literal["closed_form", "quadrature"] = Field(
         "closed_form", description="velocity and torque from the closed form or by quadrature"
@@ -140,7 +144,10 @@ class RFTBackend(Backend):
     ) -> integrate.Grid:
         """Center positions of every trial on the integration grid, from t = 0 to the gait's end."""
         step, n_steps = integrate.steps_for(
-            config.scenario.gait.duration_s, config.period_s, self.options.steps_per_period
+            config.scenario.gait.duration_s,
+            config.period_s,
+            self.options.steps_per_period,
+            config.scenario.recording.rate_Hz,
         )
         x0 = np.asarray(x0_m, dtype=float)
         phase = np.asarray(wave_phase_rad, dtype=float)
