@@ -12,7 +12,7 @@ import pytest
 from undulate import registry
 from undulate.api import validate
 from undulate.backends.base import BackendError, get_backend
-from undulate.backends.rft import RFTBackend
+from undulate.backends.rft import RFTBackend, integrate
 from undulate.backends.rft.mapping import landscape_for
 from undulate.scenario import (
     ScenarioError,
@@ -209,3 +209,19 @@ def test_torque_scale_is_the_drag_coefficient(make_config):
     assert np.allclose(b.joint_torques_Nm, 3.0 * a.joint_torques_Nm, rtol=1e-14, atol=0)
     assert np.array_equal(a.com_m, b.com_m)
     assert math.isfinite(float(np.max(np.abs(a.joint_torques_Nm))))
+
+
+@pytest.mark.skipif(not integrate.numba_available(), reason="numba is not installed")
+def test_a_trial_is_bit_identical_whatever_it_is_batched_with():
+    """Shards of any composition give the same records: the compiled kernel treats each trial
+    on its own, and the executors rely on it."""
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=70"]))[6]
+    backend = RFTBackend.for_configuration(config)
+    trials = trial_specs(config)
+    batch = backend.run_trials(config, trials)
+    for alone, together in (
+        (backend.run_trials(config, trials[60:])[9], batch[69]),
+        (backend.run_trial(config, trials[33]), batch[33]),
+    ):
+        for name in ("com_m", "body_points_m", "joint_angles_rad", "joint_torques_Nm"):
+            assert np.array_equal(getattr(alone, name), getattr(together, name))
