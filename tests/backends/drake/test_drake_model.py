@@ -1,0 +1,219 @@
+"""The Drake model against independent checks: kinematics, servo law, recording, determinism.
+
+Short trials (one gait cycle or less), so these run in the fast test step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from undulate.backends.base import finish_trajectory
+from undulate.backends.drake import DrakeBackend, DrakeOptions
+from undulate.backends.drake.backend import _TrialRun, commanded_state
+from undulate.backends.drake.kinematics import module_centers_m
+from undulate.scenario import configurations, initial_conditions, trial_specs, validate_scenario
+from undulate.testing import check_backend
+from undulate.trajectory import CHANNELS, Outcome
+
+pydrake = pytest.importorskip("pydrake")
+pytestmark = pytest.mark.drake
+
+
+def config_of(cycles=1.0, **sections):
+    data = {"gait": {"kind": "serpenoid", "cycles": cycles}, **sections}
+    return configurations(validate_scenario(data, "test"))[0]
+
+
+def started(config, options=None, trial_index=0):
+    """A trial's scene, run object and a simulator initialized at its start state."""
+    from pydrake.systems.analysis import Simulator
+
+    backend = DrakeBackend(options or DrakeOptions())
+    trial = trial_specs(config, trial_index + 1)[trial_index]
+    rng = trial.rng()
+    start = initial_conditions(config, rng)
+    layout = config.layout(rng)
+    scene = backend.scene(config, layout)
+    run = _TrialRun(config, layout, backend.options, scene, start)
+    scene.desired_source.UpdateTrajectory(run._desired_trajectory())
+    context = run._initial_context()
+    simulator = Simulator(scene.diagram, context)
+    simulator.Initialize()
+    return scene, run, start, context, simulator
+
+
+def test_numpy_kinematics_matches_drakes_forward_kinematics():
+    # Second method: Drake's own body poses for random states of the free head and the joints.
+    config = config_of()
+    scene, _, _, context, _ = started(config)
+    plant = scene.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    rng = np.random.default_rng(3)
+    bodies = [plant.GetBodyByName(f"module_{m}") for m in range(config.scenario.robot.n_modules)]
+    for _ in range(5):
+        q = plant.GetPositions(plant_context).copy()
+        quaternion = rng.normal(size=4)
+        q[scene.q_quaternion] = quaternion / np.linalg.norm(quaternion)
+        q[scene.q_position] = rng.uniform(-1.0, 1.0, size=3)
+        q[scene.q_joints] = rng.uniform(-1.2, 1.2, size=len(scene.q_joints))
+        plant.SetPositions(plant_context, q)
+        drake_points = np.array(
+            [plant.EvalBodyPoseInWorld(plant_context, body).translation() for body in bodies]
+        )
+        ours = module_centers_m(
+            q[None, scene.q_quaternion],
+            q[None, scene.q_position],
+            q[None, scene.q_joints],
+            config.scenario.robot.link_pitch_m,
+        )[0]
+        assert ours == pytest.approx(drake_points, abs=1e-12)
+
+
+def test_servo_target_is_the_gait_one_step_ahead():
+    # The implicit PD of the step (t_n, t_{n+1}] acts on the end-of-step state, so the desired-state
+    # port must carry the command for t_{n+1} at t_n. A cubic Hermite spline with knots h = 0.04 s
+    # apart errs by about (omega h)^4 A / 384 = 6e-7 rad in angle and, its derivative, by
+    # O(omega^4 A h^3) ~ 1e-4 rad/s in rate (a torque error of kd times that, below 1e-5 N m).
+    config = config_of()
+    scene, run, start, context, _ = started(config)
+    source_context = scene.desired_source.GetMyContextFromRoot(context)
+    dt = scene.time_step_s
+    for t in (0.0, 0.37, 0.8, 1.23, 1.99):
+        context.SetTime(t)
+        value = scene.desired_source.get_output_port().Eval(source_context)
+        q, v = commanded_state(config, run.options, np.array([t + dt]), start.phase_rad)
+        n = config.scenario.robot.n_joints
+        assert value[:n] == pytest.approx(q[0], abs=1e-6)
+        assert value[n:] == pytest.approx(v[0], abs=1e-4)
+
+
+@pytest.mark.parametrize("limit_Nm", [20.0, 0.05])
+def test_recorded_torque_is_the_clamped_implicit_pd_law(limit_Nm):
+    # Independent of the plant's bookkeeping: u_n = clip(-kp (q_n - q*_n) - kd (v_n - v*_n), +-e)
+    # with the end-of-step state; tolerance = spline error (1e-6 rad) times kp, plus solver noise.
+    config = config_of(controller={"kind": "pd_position", "torque_limit_Nm": limit_Nm})
+    scene, _, start, context, simulator = started(config)
+    simulator.AdvanceTo(1.5)
+    state = scene.state_logger.FindLog(context)
+    times, x = state.sample_times(), state.data().T
+    actuation = scene.actuation_logger.FindLog(context).data().T
+    q = x[:, : scene.n_positions][:, scene.q_joints]
+    v = x[:, scene.n_positions :][:, scene.v_joints]
+    q_star, v_star = commanded_state(config, DrakeOptions(), times, start.phase_rad)
+    gains = config.scenario.controller
+    law = -gains.kp_Nm_per_rad * (q - q_star) - gains.kd_Nm_s_per_rad * (v - v_star)
+    law = np.clip(law, -limit_Nm, limit_Nm)
+    assert actuation[1:] == pytest.approx(law[1:], abs=2e-5)
+    assert np.abs(actuation).max() <= limit_Nm + 1e-9
+    if limit_Nm < 1.0:
+        assert np.mean(np.abs(actuation) >= limit_Nm - 1e-9) > 0.1  # the cap is reached
+
+
+def test_record_has_every_channel_at_the_recording_rate():
+    config = config_of(cycles=0.5, termination=[{"kind": "time_limit"}])
+    record = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    assert record.outcome == Outcome.TIME_LIMIT
+    assert record.channels == CHANNELS
+    assert record.n_samples == 501 and record.time_s[-1] == pytest.approx(1.0)
+    assert np.diff(record.time_s) == pytest.approx(np.full(500, 0.002))
+    # The center of mass is the mean of the equal-mass module centers.
+    assert record.com_m == pytest.approx(record.body_points_m.mean(axis=1))
+    assert (
+        record.attrs["backend"] == "drake"
+        and record.attrs["seed"] == trial_specs(config, 1)[0].seed
+    )
+
+
+def test_same_seed_same_record_bit_for_bit_whatever_the_chunking():
+    config = config_of(cycles=0.75)
+    trial = trial_specs(config, 2)[1]
+    first = DrakeBackend().run_trial(config, trial)
+    backend = DrakeBackend(DrakeOptions(check_interval_s=0.13))
+    backend.run_trial(config, trial_specs(config, 1)[0])  # the cached scene is reused afterwards
+    again = backend.run_trial(config, trial)
+    assert (first.outcome, first.reason) == (again.outcome, again.reason)
+    for name in ("time_s", *CHANNELS):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
+
+
+def test_rules_applied_during_the_run_equal_rules_applied_afterwards():
+    # Rules are causal: stopping when one fires must give the record that cutting a longer run
+    # gives. A trapped rule that cannot be met (a wavelength in half a cycle) fires at t = 1 s.
+    trapped = {"kind": "trapped", "window_cycles": 0.5, "min_progress_wavelengths": 1.0}
+    config = config_of(termination=[trapped, {"kind": "time_limit"}])
+    during = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    assert during.outcome == Outcome.TERMINATED and during.reason == "trapped"
+    assert during.time_s[-1] == pytest.approx(1.0)
+    long_config = config_of(termination=[{"kind": "time_limit"}])
+    long_run = DrakeBackend().run_trial(long_config, trial_specs(long_config, 1)[0])
+    after = finish_trajectory(
+        long_run, config.scenario.termination, config.termination_context(config.layout())
+    )
+    assert during.n_samples == after.n_samples
+    for name in ("time_s", *CHANNELS):
+        assert np.array_equal(getattr(during, name), getattr(after, name)), name
+
+
+def test_non_finite_command_fails_the_trial_and_the_next_trial_runs(monkeypatch):
+    config = config_of(cycles=0.5)
+    backend = DrakeBackend()
+    original = _TrialRun._desired_trajectory
+
+    def poisoned(self):
+        from pydrake.trajectories import PiecewisePolynomial
+
+        good = original(self)
+        times = np.array(good.get_segment_times())
+        values = np.hstack([good.value(t) for t in times])
+        values[:, times > 0.3] = np.nan
+        return PiecewisePolynomial.FirstOrderHold(times, values)
+
+    monkeypatch.setattr(_TrialRun, "_desired_trajectory", poisoned)
+    failed = backend.run_trial(config, trial_specs(config, 1)[0])
+    assert failed.outcome == Outcome.FAILED
+    assert "diverged" in failed.reason or "Drake error" in failed.reason
+    assert np.isfinite(failed.body_points_m).all()
+    monkeypatch.setattr(_TrialRun, "_desired_trajectory", original)
+    assert backend.run_trial(config, trial_specs(config, 1)[0]).outcome == Outcome.TIME_LIMIT
+
+
+def test_an_exception_inside_drake_fails_the_trial_with_its_reason(monkeypatch):
+    import pydrake.systems.analysis as analysis
+
+    class Exploding(analysis.Simulator):
+        def AdvanceTo(self, t):  # noqa: N802 - Drake's name
+            if t > 0.5:
+                raise RuntimeError("solver gave up\nsecond line")
+            return super().AdvanceTo(t)
+
+    monkeypatch.setattr(analysis, "Simulator", Exploding)
+    config = config_of(cycles=0.5)
+    record = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    assert record.outcome == Outcome.FAILED
+    assert "RuntimeError: solver gave up second line" in record.reason
+    assert "\n" not in record.reason
+    assert record.time_s[-1] == pytest.approx(0.5)
+
+
+def test_visualize_is_refused_outside_the_main_thread():
+    import threading
+
+    config = config_of(cycles=0.1)
+    backend = DrakeBackend(DrakeOptions(visualize=True))
+    errors = []
+
+    def run():
+        try:
+            backend.run_trial(config, trial_specs(config, 1)[0])
+        except Exception as error:  # noqa: BLE001
+            errors.append(error)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join()
+    assert errors and "main" in str(errors[0])
+
+
+def test_conformance_checks_pass():
+    check_backend(DrakeBackend)

@@ -1,0 +1,70 @@
+"""The scenario's ``backends.drake`` section: step, contact model, materials, start, viewing.
+
+Every default is a measured choice; docs/physics/drake.md gives the reason and the numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from undulate.spec import StrictModel
+
+
+class DrakeOptions(StrictModel):
+    """Options of the Drake backend (scenario section ``backends.drake``)."""
+
+    time_step_s: float = Field(
+        0.01, gt=0, le=0.02, description="discrete step of the plant [s] (the paper: 10 ms)"
+    )
+    discrete_contact_approximation: Literal["lagged", "similar", "sap"] = Field(
+        "sap",
+        description="Drake's convex contact approximation; all three are solved by SAP, which "
+        "the in-plant PD controllers and their effort limits need",
+    )
+    contact_model: Literal["hydroelastic", "point"] = Field(
+        "hydroelastic",
+        description="hydroelastic: module-boulder contact by pressure fields, floor and walls by "
+        "point contact (Drake's hydroelastic_with_fallback); point: point contact everywhere",
+    )
+    hydroelastic_floor_and_walls: bool = Field(
+        False, description="also give the floor and walls hydroelastic properties (slower)"
+    )
+    compliant_side: Literal["modules", "boulders"] = Field(
+        "modules", description="which side of a module-boulder contact carries the pressure field"
+    )
+    hydroelastic_modulus_Pa: float = Field(
+        5.0e7, gt=0, description="hydroelastic modulus of the compliant side [Pa]"
+    )
+    boulder_resolution_hint_m: float = Field(
+        0.01, gt=0, description="edge length of the boulders' hydroelastic sphere mesh [m]"
+    )
+    point_stiffness_N_per_m: float = Field(
+        1.0e5, gt=0, description="point-contact stiffness of every geometry [N/m]"
+    )
+    hunt_crossley_dissipation_s_per_m: float = Field(
+        5.0, ge=0, description="Hunt-Crossley dissipation (lagged/similar approximations) [s/m]"
+    )
+    relaxation_time_s: float = Field(
+        0.01, ge=0, description="Kelvin-Voigt relaxation time (sap approximation) [s]"
+    )
+    start_ramp_cycles: float = Field(
+        1.0,
+        ge=0,
+        description="cycles over which the commanded amplitude ramps in from the straight start",
+    )
+    start_lateral_offset_m: float | None = Field(
+        None,
+        description="y of the straight start beside the boulder row [m]; default: midway between "
+        "the widest boulder and the wall",
+    )
+    check_interval_s: float = Field(
+        0.5, gt=0, description="simulated time between checks of the termination rules [s]"
+    )
+    visualize: bool = Field(
+        False, description="show the run live in Meshcat (main process only; prints the URL)"
+    )
+    visualize_realtime_rate: float = Field(
+        1.0, gt=0, description="pace of a visualized run relative to real time [-]"
+    )
