@@ -83,4 +83,4 @@ def plugin_field(
     key is required.
     """
     resolver = _resolver(registry_kind, base, default_kind)
-    return Annotated[SerializeAsAny[base], WrapValidator(resolver)]
+    return Annotated[SerializeAsAny[base], WrapValidator(resolver)]  # type: ignore[misc, valid-type]

@@ -119,8 +119,10 @@ class Trajectory:
 
     def truncated(self, n_samples: int) -> Trajectory:
         """The first `n_samples` samples, with the same outcome and attributes."""
-        fields = {name: getattr(self, name) for name in CHANNELS}
-        cut = {name: None if v is None else v[:n_samples] for name, v in fields.items()}
+        cut: dict[str, Any] = {}
+        for name in CHANNELS:
+            value = getattr(self, name)
+            cut[name] = None if value is None else value[:n_samples]
         return dataclasses.replace(self, time_s=self.time_s[:n_samples], **cut)
 
 

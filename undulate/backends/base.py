@@ -52,7 +52,8 @@ class Backend(abc.ABC):
             return cls.Options.model_validate(section or {})
         except ValidationError as error:
             text = format_validation_error(error, source)
-            raise ScenarioError(text.replace(f"{source}: ", f"{source}: backends.{cls.name}.")) from None
+            located = text.replace(f"{source}: ", f"{source}: backends.{cls.name}.")
+            raise ScenarioError(located) from None
 
     @classmethod
     def anchor_section(cls, section: dict[str, Any], scenario_dir: Path) -> dict[str, Any]:

@@ -12,17 +12,17 @@ from __future__ import annotations
 import abc
 import hashlib
 import json
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 from pydantic import Field
 
 from undulate.gait.base import GaitSpec
 from undulate.gait.serpenoid import SerpenoidGait
 from undulate.spec import PluginSpec, StrictModel, plugin_field
-from undulate.terrain.aubry_andre import AubryAndreTerrain
-from undulate.terrain.base import TerrainSpec
 from undulate.termination.base import TerminationRuleSpec
 from undulate.termination.rules import ExitRule, FlipRule, OverloadRule, TimeLimitRule, TrappedRule
+from undulate.terrain.aubry_andre import AubryAndreTerrain
+from undulate.terrain.base import TerrainSpec
 from undulate.trajectory import CHANNELS
 
 
@@ -119,7 +119,9 @@ class RecordingSpec(StrictModel):
     """What a backend records, and how often."""
 
     rate_Hz: float = Field(500.0, gt=0, description="sample rate [Hz] (the paper: 500 Hz)")
-    channels: list[ChannelName] = Field(default_factory=lambda: list(CHANNELS))
+    channels: list[ChannelName] = Field(
+        default_factory=lambda: cast(list[ChannelName], list(CHANNELS))
+    )
 
 
 class ExecutionSpec(StrictModel):
@@ -136,18 +138,30 @@ class ExecutionSpec(StrictModel):
     scheduler: str | None = Field(None, description="Dask scheduler address, e.g. tcp://host:8786")
 
 
+# The plugin-extensible sections: for type checkers their base class, at run time a field that
+# resolves `kind` through the registry (undulate/spec.py).
+if TYPE_CHECKING:
+    GaitField = GaitSpec
+    TerrainField = TerrainSpec
+    ControllerField = ControllerSpec
+    TerminationRuleField = TerminationRuleSpec
+else:
+    GaitField = plugin_field("gaits", GaitSpec, "serpenoid")
+    TerrainField = plugin_field("terrains", TerrainSpec, "aubry_andre")
+    ControllerField = plugin_field("controllers", ControllerSpec, "pd_position")
+    TerminationRuleField = plugin_field("termination_rules", TerminationRuleSpec)
+
+
 class Scenario(StrictModel):
     """A whole experiment: robot, gait, terrain, controller, termination, trials, sweep."""
 
     name: str = Field("unnamed", description="short name, used in run directories")
     description: str = ""
     robot: RobotSpec = Field(default_factory=RobotSpec)
-    gait: plugin_field("gaits", GaitSpec, "serpenoid") = Field(default_factory=SerpenoidGait)  # type: ignore[valid-type]
-    terrain: plugin_field("terrains", TerrainSpec, "aubry_andre") = Field(default_factory=AubryAndreTerrain)  # type: ignore[valid-type]
-    controller: plugin_field("controllers", ControllerSpec, "pd_position") = Field(default_factory=PDPositionController)  # type: ignore[valid-type]
-    termination: list[plugin_field("termination_rules", TerminationRuleSpec)] = Field(  # type: ignore[valid-type]
-        default_factory=_default_rules
-    )
+    gait: GaitField = Field(default_factory=SerpenoidGait)
+    terrain: TerrainField = Field(default_factory=AubryAndreTerrain)
+    controller: ControllerField = Field(default_factory=PDPositionController)
+    termination: list[TerminationRuleField] = Field(default_factory=_default_rules)
     trials: TrialsSpec = Field(default_factory=TrialsSpec)
     sweep: SweepSpec = Field(default_factory=SweepSpec)
     recording: RecordingSpec = Field(default_factory=RecordingSpec)

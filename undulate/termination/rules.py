@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -11,8 +11,8 @@ from undulate.termination.base import TerminationContext, TerminationRuleSpec
 from undulate.trajectory import Outcome, Trajectory
 
 
-def _first_true(mask: np.ndarray) -> int | None:
-    hits = np.flatnonzero(mask)
+def _first_true(mask: Any) -> int | None:
+    hits = np.flatnonzero(np.asarray(mask))
     return int(hits[0]) if hits.size else None
 
 

@@ -42,7 +42,9 @@ class DragLandscapeTerrain(TerrainSpec):
         """The lattice constant a [m]."""
         return self.base_spacing_m if self.base_spacing_m is not None else body_wavelength_m / 2.0
 
-    def layout(self, body_wavelength_m: float, rng: np.random.Generator | None = None) -> TerrainLayout:
+    def layout(
+        self, body_wavelength_m: float, rng: np.random.Generator | None = None
+    ) -> TerrainLayout:
         """An empty channel: this terrain acts through drag, not through boulders."""
         return TerrainLayout(
             channel_length_m=self.channel_length_m,
