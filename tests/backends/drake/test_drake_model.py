@@ -217,3 +217,33 @@ def test_visualize_is_refused_outside_the_main_thread():
 
 def test_conformance_checks_pass():
     check_backend(DrakeBackend)
+
+
+def test_a_rule_that_fired_before_a_failure_decides_the_outcome(monkeypatch):
+    # With checks every 2 s, the trapped rule (firing at 0.5 s) is not seen before the solver
+    # fails in the same chunk; the outcome must still be the rule's, as with checks every step.
+    import pydrake.systems.analysis as analysis
+
+    original = analysis.Simulator
+
+    class Exploding(original):
+        def AdvanceTo(self, t):  # noqa: N802 - Drake's name
+            raise RuntimeError("solver gave up")
+
+    class LateExploding(original):
+        def AdvanceTo(self, t):  # noqa: N802 - Drake's name
+            super().AdvanceTo(min(t, 0.8))
+            if t > 0.8:
+                raise RuntimeError("solver gave up")
+
+    trapped = {"kind": "trapped", "window_cycles": 0.25, "min_progress_wavelengths": 1.0}
+    config = config_of(termination=[trapped, {"kind": "time_limit"}])
+    backend = DrakeBackend(DrakeOptions(check_interval_s=2.0))
+    monkeypatch.setattr(analysis, "Simulator", Exploding)
+    record = backend.run_trial(config, trial_specs(config, 1)[0])
+    assert record.outcome == Outcome.FAILED  # the failure comes first: nothing fired at t = 0
+    monkeypatch.setattr(analysis, "Simulator", LateExploding)
+    record = backend.run_trial(config, trial_specs(config, 1)[0])
+    assert record.outcome == Outcome.TERMINATED and record.reason == "trapped"
+    assert record.time_s[-1] == pytest.approx(0.5)
+    assert "solver gave up" in record.attrs["failure_after_end"]

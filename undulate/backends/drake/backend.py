@@ -398,7 +398,19 @@ class _TrialRun:
         return self._keep_recorded_channels(finished)
 
     def _failed(self, n_good_steps: int, reason: str) -> Trajectory:
-        return self._keep_recorded_channels(self._record(n_good_steps, Outcome.FAILED, reason))
+        """FAILED with `reason`, unless a rule had already ended the trial before the failure.
+
+        The outcome must not depend on how often the rules are checked: a rule that fires on the
+        good part of the record ends the trial there, as it would have with a check every step;
+        the later failure is kept in the attributes.
+        """
+        record = self._record(n_good_steps, Outcome.FAILED, reason)
+        hit = first_termination(self.rules, record, self.rule_context)
+        if hit is not None:
+            finished = finish_trajectory(record, self.rules, self.rule_context)
+            finished.attrs["failure_after_end"] = reason
+            return self._keep_recorded_channels(finished)
+        return self._keep_recorded_channels(record)
 
     def _keep_recorded_channels(self, trajectory: Trajectory) -> Trajectory:
         keep = set(self.config.scenario.recording.channels)

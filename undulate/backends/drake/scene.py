@@ -24,13 +24,14 @@ from undulate.terrain.layout import TerrainLayout
 if TYPE_CHECKING:
     from pydrake.geometry import Meshcat
 
-#: Thickness of the wall boxes [m]; only their inner faces matter.
-WALL_THICKNESS_M = 0.05
+#: Thickness of the wall boxes [m]; only their inner faces matter, but a box's contact normal
+#: points to its nearest face, so a thin wall could push a deeply pressed module through it.
+WALL_THICKNESS_M = 0.5
 #: The floor slab reaches this far beyond the channel on every side [m], so a robot that backs
 #: out of the entrance or passes the exit stays on the floor until a rule ends its trial.
 FLOOR_OVERHANG_M = 1.0
-#: Thickness of the floor slab below z = 0 [m].
-FLOOR_THICKNESS_M = 0.1
+#: Thickness of the floor slab below z = 0 [m] (thick, for the reason the walls are).
+FLOOR_THICKNESS_M = 1.0
 
 
 @dataclasses.dataclass
