@@ -155,6 +155,7 @@ def timed(backend, scenario, executor, workers, shard_size):
         "n": n,
         "compute_s": compute_s,
         "failed": failed,
+        "reasons": reasons,
         "bytes": stored,
     }
 
@@ -176,7 +177,7 @@ def bench_backend(name, args):
         f"\n{name}: {args.trials} trials of {scenario.gait.cycles} cycles, shards of "
         f"{args.shard_size}, {args.repeats} repeats (medians)"
     )
-    rates, runs = {}, {}
+    rates, runs, busy = {}, {}, {}
     for label, executor, workers in [
         ("1 worker", "local", 1),
         ("2 workers", "local", 2),
@@ -191,7 +192,7 @@ def bench_backend(name, args):
         failed = sum(r["failed"] for r in found)
         reasons = sorted(set().union(*(r["reasons"] for r in found)))
         # Backend time per trial: if it grows with the worker count, the cores were not free.
-        busy_s = median([r["compute_s"] / r["n"] for r in found])
+        busy_s = busy[label] = median([r["compute_s"] / r["n"] for r in found])
         print(
             f"  {label:<16} {rates[label]:7.3f} trials/s, {busy_s:.3f} s backend time per trial"
             + (f"  ({failed} failed: {'; '.join(reasons)})" if failed else "")
@@ -200,6 +201,10 @@ def bench_backend(name, args):
         f"  scaling ratio, 2 workers / 1: {rates['2 workers'] / rates['1 worker']:.2f} "
         "(target >= 1.8)"
     )
+    # The same ratio had each trial taken as long with 2 workers as with 1: what the executor
+    # achieves, apart from cores being shared with other work on the machine.
+    corrected = rates["2 workers"] / rates["1 worker"] * busy["2 workers"] / busy["1 worker"]
+    print(f"  scaling ratio at equal backend time per trial: {corrected:.2f}")
     single = runs["1 worker"]
     per_trial_s = median([r["compute_s"] / r["n"] for r in single])
     per_trial_bytes = median([r["bytes"] / r["n"] for r in single])

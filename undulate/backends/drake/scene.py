@@ -17,8 +17,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from undulate.backends.base import BackendError
 from undulate.backends.drake.options import DrakeOptions
 from undulate.scenario.configuration import Configuration
+from undulate.scenario.schema import PDPositionController
 from undulate.terrain.layout import TerrainLayout
 
 if TYPE_CHECKING:
@@ -154,6 +156,11 @@ def build_scene(
 
     robot = config.scenario.robot
     controller = config.scenario.controller
+    if not isinstance(controller, PDPositionController):
+        raise BackendError(
+            f"controller: the drake backend drives servos with in-plant PD gains and needs kind "
+            f"'pd_position', not {controller.kind!r}"
+        )
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(
