@@ -28,11 +28,11 @@ from numpy.typing import NDArray
 from pydantic import Field, field_validator, model_validator
 
 from undulate.terrain.aubry_andre import GOLDEN_BETA, parse_beta
-from undulate.terrain.base import TerrainSpec
+from undulate.terrain.channel import BoulderChannelTerrain
 from undulate.terrain.layout import BoulderRow, TerrainLayout
 
 
-class AndersonTerrain(TerrainSpec):
+class AndersonTerrain(BoulderChannelTerrain):
     """Base row of spacing a at height s, and randomly placed or sized perturbing boulders."""
 
     kind: Literal["anderson"] = "anderson"
@@ -48,10 +48,6 @@ class AndersonTerrain(TerrainSpec):
     realization_seed: int = Field(
         0, ge=0, description="seed of the realization used without a trial's generator"
     )
-    boulder_diameter_m: float = Field(0.0635, gt=0, description="sphere diameter d [m]")
-    base_top_height_d: float = Field(
-        0.2, ge=0, le=1, description="base-row top height s above the floor, in units of d"
-    )
     perturbing_top_height_d: float = Field(
         0.0, ge=0, le=1, description="perturber top height h (disorder heights: mean), in d"
     )
@@ -60,30 +56,15 @@ class AndersonTerrain(TerrainSpec):
         gt=0,
         description="disorder positions: perturber density is beta / a, as in an AA row",
     )
-    base_spacing_m: float | None = Field(
-        None, gt=0, description="base spacing a [m]; default: half the gait's body wavelength"
-    )
     field_start_m: float = Field(0.0, ge=0, description="x of the first base boulder [m]")
-    channel_width_m: float = Field(0.127, gt=0, description="inner width between walls [m]")
-    channel_length_m: float = Field(2.44, gt=0, description="channel length [m]")
-    wall_height_m: float = Field(0.1016, gt=0, description="wall height [m]")
-    floor_friction: float = Field(0.4, ge=0, description="Coulomb coefficient, robot on floor")
-    boulder_friction: float = Field(0.4, ge=0, description="Coulomb coefficient, robot on boulder")
-    wall_friction: float = Field(0.0, ge=0, description="Coulomb coefficient, robot on wall")
 
     _parse_beta = field_validator("beta", mode="before")(lambda cls, v: parse_beta(v))
 
     @model_validator(mode="after")
-    def _width_holds_a_boulder(self) -> AndersonTerrain:
-        if self.channel_width_m <= self.boulder_diameter_m * 0.5:
-            raise ValueError("channel_width_m must exceed the boulder radius")
+    def _start_inside_the_channel(self) -> AndersonTerrain:
         if self.field_start_m > self.channel_length_m:
             raise ValueError("field_start_m must lie inside the channel")
         return self
-
-    def base_spacing(self, body_wavelength_m: float) -> float:
-        """The base lattice constant a [m]: as given, else half the body wavelength (paper)."""
-        return self.base_spacing_m if self.base_spacing_m is not None else body_wavelength_m / 2.0
 
     def layout(
         self, body_wavelength_m: float, rng: np.random.Generator | None = None
@@ -105,30 +86,12 @@ class AndersonTerrain(TerrainSpec):
         else:
             x = base_x[:-1] + a / 2
             top = np.minimum(2.0 * h * rng.uniform(0.0, 1.0, size=x.size), d)
-        xs = np.concatenate([base_x, x])
-        tops = np.concatenate([base_top, top])
         rows = np.concatenate(
             [
                 np.full(base_x.size, int(BoulderRow.BASE)),
                 np.full(x.size, int(BoulderRow.PERTURBING)),
             ]
         )
-        keep = tops > 0  # a boulder whose top is at or below the floor does not exist
-        xs, tops, rows = xs[keep], tops[keep], rows[keep]
-        order = np.argsort(xs, kind="stable")
-        xs, tops, rows = xs[order], tops[order], rows[order]
-        radius = d / 2
-        centers = np.column_stack([xs, np.zeros_like(xs), tops - radius])
-        return TerrainLayout(
-            channel_length_m=length,
-            channel_width_m=self.channel_width_m,
-            wall_height_m=self.wall_height_m,
-            boulder_centers_m=centers,
-            boulder_radii_m=np.full(xs.size, radius),
-            boulder_top_heights_m=tops,
-            boulder_rows=rows,
-            floor_friction=self.floor_friction,
-            boulder_friction=self.boulder_friction,
-            wall_friction=self.wall_friction,
-            base_spacing_m=a,
+        return self.channel_layout(
+            np.concatenate([base_x, x]), np.concatenate([base_top, top]), rows, a
         )
