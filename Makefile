@@ -38,7 +38,8 @@ test-slow: $(STAMP)
 ## Headless Chromium for the report's browser test (Debian package; needs root or sudo).
 browser-deps:
 	@command -v chromium >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 \
+	     && apt-get update -qq && apt-get install -y -qq chromium >/dev/null; then :; \
 	  else echo "chromium not installed: the browser test will be skipped (sudo apt-get install chromium)"; fi; }
 
 clean:
