@@ -8,7 +8,7 @@ cycles at 500 Hz) with 1 and 2 local workers and on a Dask LocalCluster of 2 wor
 127.0.0.1, writing every shard to a throwaway run directory, and prints medians over the
 repeats. Wall times include starting the workers, as a user's run does.
 
-Targets (issue 6): 2 workers at least 1.8x one; the per-trial cost of the executor and store
+Targets: 2 workers at least 1.8x one; the per-trial cost of the executor and store
 (scheduling, encoding, moving and writing a trajectory) under 5 % of a Drake trial; under
 2 MB stored per 10-cycle trial with every channel.
 

@@ -135,7 +135,7 @@ class DrakeBackend(Backend):
 
     name: ClassVar[str] = "drake"
     description: ClassVar[str] = (
-        "multibody simulation on Drake: PD-limited servos, hydroelastic or point contact (issue 4)"
+        "multibody simulation on Drake: PD-limited servos, hydroelastic or point contact"
     )
     Options: ClassVar[type[DrakeOptions]] = DrakeOptions
 
