@@ -16,7 +16,11 @@ class DrakeOptions(StrictModel):
     """Options of the Drake backend (scenario section ``backends.drake``)."""
 
     time_step_s: float = Field(
-        0.01, gt=0, le=0.02, description="discrete step of the plant [s] (the paper: 10 ms)"
+        0.01,
+        gt=0,
+        le=0.02,
+        description="discrete step of the plant [s]; the paper's 10 ms; converged sweep "
+        "numbers need 2 ms (docs/physics/drake.md, section 7.4)",
     )
     discrete_contact_approximation: Literal["lagged", "similar", "sap"] = Field(
         "sap",

@@ -2,9 +2,9 @@
 
 The robot is built procedurally from the scenario (no model file): N+1 box modules, the head a
 free body, each following module hinged to its predecessor by a yaw joint halfway between their
-centers and driven by an in-plant PD servo with an effort limit. The channel is a floor
-half-space, two wall boxes and one sphere per boulder of the shared layout (a sphere whose center
-lies below the floor shows only its cap). Every number has its reason in docs/physics/drake.md.
+centers and driven by an in-plant PD servo with an effort limit. The channel is a thick floor
+slab, two wall boxes and one sphere per boulder of the shared layout (a sphere whose center lies
+below the floor shows only its cap). Every number has its reason in docs/physics/drake.md.
 
 pydrake is imported inside the functions, so importing this module costs nothing.
 """
