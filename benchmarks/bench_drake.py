@@ -32,6 +32,7 @@ CASES: list[tuple[str, dict[str, Any]]] = [
 
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("hydro, 5 ms step", {"time_step_s": 0.005}),
+    ("hydro, 2 ms step", {"time_step_s": 0.002}),
     ("hydro, boulder mesh 2 cm", {"boulder_resolution_hint_m": 0.02}),
     ("hydro, boulder mesh 5 mm", {"boulder_resolution_hint_m": 0.005}),
     ("hydro, floor and walls too", {"hydroelastic_floor_and_walls": True}),
