@@ -6,7 +6,7 @@ import types
 import pandas as pd
 import pytest
 from execution.helpers import assert_same_trajectory
-from execution.toy_backends import ToyBackend
+from execution.toy_backends import LargeShardToyBackend, ToyBackend
 
 import undulate
 from undulate import api
@@ -15,6 +15,7 @@ from undulate.scenario import ScenarioError, validate_scenario
 from undulate.store import RunDirectoryMismatch
 from undulate.store import results as store_results
 
+TABLES = ("per_trial.csv", "per_config.csv")
 SWEEP = {"axes": [{"parameter": "terrain.perturbing_top_height_d", "values": [0.0, 0.9]}]}
 
 
@@ -100,7 +101,8 @@ def test_run_stores_every_trial_reports_each_configuration_and_writes_the_tables
     assert sorted(index for index, _ in reported) == [0, 1]
     for index, rows in reported:  # each configuration's own table, all its trials in order
         assert rows.to_dict("records") == [{"config_index": index, "n": 3}]
-    assert fake_metrics.calls[-1] == [(0, [0, 1, 2]), (1, [0, 1, 2])]
+    # each configuration's metrics are computed once, when it completes; the tables reuse them
+    assert sorted(fake_metrics.calls) == [[(0, [0, 1, 2])], [(1, [0, 1, 2])]]
     assert list(results.per_config["n"]) == [3, 3]  # read back from per_config.csv
     assert len(results.per_trial) == 6
     invocation = json.loads((tmp_path / "run" / "run.json").read_text())["invocations"][-1]
@@ -129,6 +131,68 @@ def test_the_same_trials_with_one_and_two_workers(tmp_path, reference, fake_metr
         scenario(), ToyBackend, out=tmp_path / "two", workers=2, shard_size=2, progress=False
     )
     assert_same_runs(two, reference)
+
+
+def test_results_do_not_depend_on_the_shard_size_a_backend_prefers_or_a_run_sets(
+    tmp_path, reference, fake_metrics
+):
+    large = api.run(scenario(), LargeShardToyBackend, out=tmp_path / "large", progress=False)
+    assert large.info["shard_size"] == 5
+    shards = json.loads((tmp_path / "large" / "manifest.json").read_text())["shards"]
+    assert [len(shard["trials"]) for shard in shards] == [3, 3]  # one shard per configuration
+    assert_same_runs(large, reference)
+    single = api.run(scenario(), ToyBackend, out=tmp_path / "one", shard_size=1, progress=False)
+    assert_same_runs(single, reference)
+    default = api.run(scenario(count=5), ToyBackend, out=tmp_path / "four", progress=False)
+    assert json.loads((tmp_path / "four" / "run.json").read_text())["shard_size"] == 4
+    # an existing run keeps the shard size it was created with
+    api.run(scenario(count=6), LargeShardToyBackend, out=tmp_path / "four", progress=False)
+    assert json.loads((tmp_path / "four" / "run.json").read_text())["shard_size"] == 4
+    assert default.n_stored == 10
+
+
+def test_tables_built_as_configurations_complete_equal_the_tables_built_at_once(tmp_path):
+    from undulate import metrics
+
+    def tables_at_once(run_dir):
+        results = api.load(run_dir)
+        per_trial, per_config = metrics.build_tables(results.groups())
+        metrics.write_tables(per_trial, per_config, tmp_path / "at_once")
+        return [(tmp_path / "at_once" / name).read_bytes() for name in TABLES]
+
+    def tables_of(run_dir):
+        return [(run_dir / name).read_bytes() for name in TABLES]
+
+    reported = []
+    out = tmp_path / "run"
+    api.run(
+        scenario(),
+        ToyBackend,
+        out=out,
+        workers=1,
+        shard_size=2,
+        progress=False,
+        on_config_complete=lambda config, rows: reported.append(config.index),
+    )
+    assert reported == [0, 1]
+    assert tables_of(out) == tables_at_once(out)
+
+    def stop(config, rows):
+        raise KeyboardInterrupt
+
+    partial = tmp_path / "partial"  # the first configuration before, the second during resume
+    with pytest.raises(RunInterrupted):
+        api.run(
+            scenario(),
+            ToyBackend,
+            out=partial,
+            workers=1,
+            shard_size=2,
+            progress=False,
+            on_config_complete=stop,
+        )
+    api.resume(partial, workers=1, progress=False, on_config_complete=lambda c, r: None)
+    assert tables_of(partial) == tables_at_once(partial) == tables_of(out)
 
 
 def test_an_interrupted_run_keeps_its_finished_trials_and_resume_runs_only_the_rest(

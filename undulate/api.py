@@ -245,7 +245,9 @@ def run(
             `on_config_complete` is not given.
         on_config_complete: called with (configuration, its one-row per-configuration table)
             when a configuration's last trial is stored during this call.
-        shard_size: trials per shard for a new run (default 4); an existing run keeps its own.
+        shard_size: trials per shard for a new run (default: the backend's
+            `preferred_shard_size`, else 4); an existing run keeps its own. Results do not
+            depend on it.
         command: the command line to record (default: sys.argv).
 
     Returns the loaded results; `RunResults.n_failed` counts failed trials (the CLI exits
@@ -313,6 +315,7 @@ def _complete(
 
     with store:
         store.note(**choice)
+        tables: dict[int, _ConfigTables] = {}  # built when a configuration completed
         missing: dict[int, set[int]] = {}
         tasks = []
         for config in store.configurations:
@@ -349,7 +352,11 @@ def _complete(
                         remaining.difference_update(result.trial_indices)
                         if not remaining:
                             config = store.configurations[result.config_index]
-                            _config_complete(store, config, bar, progress, on_config_complete)
+                            built = _config_complete(
+                                store, config, bar, progress, on_config_complete
+                            )
+                            if built is not None:
+                                tables[config.index] = built
                 finally:
                     close = getattr(stream, "close", None)
                     if close is not None:
@@ -357,8 +364,13 @@ def _complete(
         except KeyboardInterrupt:
             store.flush(force=True)
             raise RunInterrupted(store.run_dir, len(store.completed()), n_planned) from None
-        _write_tables(store)
+        _write_tables(store, tables)
     return load_run(store.run_dir)
+
+
+#: One configuration's rows of the per-trial and per-configuration tables, as built by
+#: `undulate.metrics.build_tables` (records, so that merging them repeats how it builds frames).
+_ConfigTables = tuple[list[dict[str, Any]], list[dict[str, Any]]]
 
 
 def _config_complete(
@@ -367,8 +379,12 @@ def _config_complete(
     bar: RunProgress,
     progress: bool,
     callback: ConfigCallback | None,
-) -> None:
-    """Report a configuration whose every trial is now stored."""
+) -> _ConfigTables | None:
+    """Report a configuration whose every trial is now stored; its table rows, if built.
+
+    The rows are kept for `_write_tables`, which would otherwise read every trajectory of the
+    configuration and compute its metrics a second time.
+    """
     from collections import Counter
 
     from undulate.store.results import metrics_module, outcome_count_row
@@ -381,18 +397,50 @@ def _config_complete(
         if progress:
             shown = ", ".join(f"{n} {outcome}" for outcome, n in sorted(counts.items()))
             bar.print(f"configuration {config.index} ({config.label()}): {shown}")
-        return
+        return None
     import pandas as pd
 
     rows = pd.DataFrame([outcome_count_row(config, counts)])
+    built = None
     metrics = metrics_module()
     if metrics is not None:
-        _, rows = metrics.build_tables([(config, store.trajectories(config.index))])
+        per_trial, rows = metrics.build_tables([(config, store.trajectories(config.index))])
+        built = (per_trial.to_dict("records"), rows.to_dict("records"))
     callback(config, rows)
+    return built
 
 
-def _write_tables(store: RunStore) -> None:
-    """Write per_trial.csv and per_config.csv with `undulate.metrics`, if it is installed."""
+def _merged_tables(
+    parts: Sequence[tuple[pd.DataFrame, pd.DataFrame]],
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The tables `build_tables` gives for all configurations, from its tables of some of them.
+
+    Frames are rebuilt from the rows as `build_tables` builds them (columns: the first
+    configuration's, then any other in first-seen order; rows sorted by configuration and
+    trial), so the merged tables equal the tables built in one call.
+    """
+    import pandas as pd
+
+    merged = []
+    for which, keys in ((0, ["config_index", "trial_index"]), (1, ["config_index"])):
+        frames = sorted((part[which] for part in parts), key=_first_config)
+        columns = list(dict.fromkeys(c for frame in frames for c in frame.columns))
+        records = [row for frame in frames for row in frame.to_dict("records")]
+        table = pd.DataFrame(records, columns=columns)
+        merged.append(table.sort_values(keys, kind="stable", ignore_index=True))
+    return merged[0], merged[1]
+
+
+def _first_config(frame: pd.DataFrame) -> int:
+    return int(frame["config_index"].min()) if len(frame) else -1
+
+
+def _write_tables(store: RunStore, built: dict[int, _ConfigTables] | None = None) -> None:
+    """Write per_trial.csv and per_config.csv with `undulate.metrics`, if it is installed.
+
+    `built` holds the rows of configurations whose tables were built during this call; the
+    others are built from their stored trajectories.
+    """
     from undulate.store.results import metrics_module
 
     if not store.completed() or store.tables_current:
@@ -405,12 +453,28 @@ def _write_tables(store: RunStore) -> None:
             stacklevel=3,
         )
         return
-    groups = (
-        (config, store.trajectories(config.index))
+    import pandas as pd
+
+    built = built or {}
+    stored = [
+        config
         for config in store.configurations
         if store.missing(config.index) != list(range(store.scenario.trials.count))
-    )
-    per_trial, per_config = metrics.build_tables(groups)
+    ]
+    fresh = [config for config in stored if config.index not in built]
+    if not any(config.index in built for config in stored):
+        per_trial, per_config = metrics.build_tables(
+            (config, store.trajectories(config.index)) for config in fresh
+        )
+    else:
+        parts = [
+            (pd.DataFrame(built[c.index][0]), pd.DataFrame(built[c.index][1]))
+            for c in stored
+            if c.index in built
+        ]
+        if fresh:
+            parts.append(metrics.build_tables((c, store.trajectories(c.index)) for c in fresh))
+        per_trial, per_config = _merged_tables(parts)
     metrics.write_tables(per_trial, per_config, store.run_dir)
     store.mark_tables_written()
 

@@ -87,6 +87,12 @@ class BatchToyBackend(ToyBackend):
         return [self.run_trial(config, trial) for trial in trials]
 
 
+class LargeShardToyBackend(ToyBackend):
+    """The toy (same name, same records) asking for shards of five trials."""
+
+    preferred_shard_size = 5
+
+
 class WrongIndexBackend(ToyBackend):
     """Labels its records with another trial's index (a backend bug the executor must catch)."""
 

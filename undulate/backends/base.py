@@ -41,6 +41,11 @@ class Backend(abc.ABC):
     description: ClassVar[str] = ""
     #: The model of the backend's scenario section ``backends.<name>``.
     Options: ClassVar[type[BaseModel]] = NoOptions
+    #: Trials per shard this backend runs best with, or None for the store's default (a few).
+    #: A backend whose `run_trials` integrates many trials as one vector sets a large value,
+    #: so that a shard's fixed costs (a task sent, a file written) are shared by many trials.
+    #: Only a new run directory takes it; results must not depend on it.
+    preferred_shard_size: ClassVar[int | None] = None
 
     def __init__(self, options: BaseModel | None = None) -> None:
         self.options = options if options is not None else self.Options()

@@ -68,8 +68,9 @@ TABLE_FILES = ("per_trial.csv", "per_config.csv")
 RUN_FORMAT = "undulate-run"
 RUN_FORMAT_VERSION = 1
 
-#: Trials per shard unless the run says otherwise: a few, so that a shard of Drake trials
-#: lasts tens of seconds (scheduling overhead far below 1 %) and a lost shard costs little.
+#: Trials per shard unless the run or the backend (`Backend.preferred_shard_size`) says
+#: otherwise: a few, so that a shard of Drake trials lasts tens of seconds (scheduling overhead
+#: far below 1 %) and a lost shard costs little.
 DEFAULT_SHARD_SIZE = 4
 
 #: Scenario keys that do not change any trial's result, so a run may be resumed with them
@@ -153,13 +154,24 @@ def package_versions() -> dict[str, str]:
     return found
 
 
-def backend_names(backend: str | type[Backend]) -> tuple[str, str]:
-    """A backend's registry name and its importable ``module:qualname``."""
+def _backend_class(backend: str | type[Backend]) -> type[Backend]:
     if isinstance(backend, str):
         from undulate.backends.base import get_backend
 
-        backend = get_backend(backend)
+        return get_backend(backend)
+    return backend
+
+
+def backend_names(backend: str | type[Backend]) -> tuple[str, str]:
+    """A backend's registry name and its importable ``module:qualname``."""
+    backend = _backend_class(backend)
     return backend.name, f"{backend.__module__}:{backend.__qualname__}"
+
+
+def default_shard_size(backend: str | type[Backend]) -> int:
+    """Trials per shard of a new run: the backend's `preferred_shard_size`, else the default."""
+    preferred = _backend_class(backend).preferred_shard_size
+    return int(preferred) if preferred else DEFAULT_SHARD_SIZE
 
 
 def _now() -> str:
@@ -353,7 +365,8 @@ class RunStore:
         Reopening with a different scenario (trials.count, execution, name and description
         aside) or backend raises `RunDirectoryMismatch` naming what differs. A larger
         trials.count extends the run; a smaller one leaves it as it is (nothing is deleted).
-        The shard size of an existing run is kept, so its shards do not depend on the call.
+        `shard_size` (default: the backend's `preferred_shard_size`, else
+        `DEFAULT_SHARD_SIZE`) applies to a new run only: an existing run keeps its own.
         """
         run_dir = Path(run_dir)
         name, path = backend_names(backend)
@@ -376,7 +389,7 @@ class RunStore:
                     path,
                     overrides,
                     _command(command),
-                    shard_size or DEFAULT_SHARD_SIZE,
+                    shard_size or default_shard_size(backend),
                 )
             store._add_invocation(_command(command), overrides)
         except BaseException:

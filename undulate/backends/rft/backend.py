@@ -98,6 +98,8 @@ class RFTBackend(Backend):
     )
     Options: ClassVar[type[RFTOptions]] = RFTOptions
     options: RFTOptions
+    #: `run_trials` integrates a shard's trials as one vector: large shards, few of them.
+    preferred_shard_size: ClassVar[int | None] = 100
 
     def model(self, config: Configuration) -> Model:
         """The landscape, the body and the closed-form coefficients of a configuration."""
