@@ -95,3 +95,21 @@ def test_beta_one_half_passes_where_golden_localizes(name):
     _, golden = run(name, "scenarios/aa_golden.yaml", full)
     assert half["termination_probability"].iloc[0] <= 0.25
     assert half["D_per_period_mean_lambda"].iloc[0] > 3 * golden["D_per_period_mean_lambda"].iloc[0]
+
+
+@pytest.mark.drake
+def test_beta_two_thirds_localizes_in_drake():
+    # beta = 2/3 is rational, yet p = 2 != 1 and the robot localizes (paper Fig. 5B; the RFT's
+    # Fig. 5A): at h/d = 0.8 travel collapses and trials terminate, while h = 0 stays ballistic.
+    # The bounds leave room for three trials: docs/physics/drake.md has 0.895 -> 0.018 lambda
+    # per period and P(termination) 0 -> 1 from six trials each.
+    _, table = run(
+        "drake",
+        "scenarios/aa_beta_two_thirds.yaml",
+        ["sweep.axes=[{parameter: terrain.perturbing_top_height_d, values: [0.0, 0.8]}]"],
+        trials=3,
+    )
+    low, high = table.iloc[0], table.iloc[1]
+    assert low["termination_probability"] == 0
+    assert high["D_per_period_mean_lambda"] < 0.25 * low["D_per_period_mean_lambda"]
+    assert high["termination_probability"] >= 2 / 3
