@@ -3,10 +3,12 @@
     .venv/bin/python benchmarks/bench_scaling.py [--trials 32] [--repeats 3] [--backends rft,drake]
 
 For each importable backend (RFT, Drake; a missing one is skipped with the reason) it runs the
-same trials of scenarios/aa_golden.yaml (one configuration, h/d = 0.5, the scenario's 10 gait
+same trials of scenarios/aa_golden.yaml (one configuration, h/d = 0, the scenario's 10 gait
 cycles at 500 Hz) with 1 and 2 local workers and on a Dask LocalCluster of 2 workers on
 127.0.0.1, writing every shard to a throwaway run directory, and prints medians over the
-repeats. Wall times include starting the workers, as a user's run does.
+repeats. Wall times include starting the workers, as a user's run does. Shards are as a
+user's run makes them (`default_shard_size`: the backend's preferred size, cut to leave two
+shards per worker) unless --shard-size is given.
 
 Targets: 2 workers at least 1.8x one; the per-trial cost of the executor and store
 (scheduling, encoding, moving and writing a trajectory) under 5 % of a Drake trial; under
@@ -35,6 +37,7 @@ from undulate.backends.base import Backend
 from undulate.execution import execute, plan_shards
 from undulate.scenario import load_scenario
 from undulate.store import RunStore, encode_trajectories
+from undulate.store.run_store import default_shard_size
 from undulate.trajectory import Outcome, Trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,8 +109,10 @@ class TinyBackend(Backend):
         )
 
 
-def timed(backend, scenario, executor, workers, shard_size):
+def timed(backend, scenario, executor, workers, shard_size=None):
     """One run into a throwaway directory: wall time, time to the first result, backend time."""
+    if shard_size is None:
+        shard_size = default_shard_size(backend, scenario.trials.count, workers)
     with tempfile.TemporaryDirectory(prefix="undulate-bench-") as tmp:
         with RunStore.open(
             Path(tmp) / "run", scenario, backend=backend, shard_size=shard_size
@@ -173,9 +178,10 @@ def bench_backend(name, args):
         print(f"\n{name}: skipped ({type(error).__name__}: {str(error).splitlines()[0]})")
         return None
     scenario = api.with_trials_and_seed(load_scenario(SCENARIO, OVERRIDES), args.trials)
+    sizes = sorted({args.shard_size or default_shard_size(backend, args.trials, w) for w in (1, 2)})
     print(
         f"\n{name}: {args.trials} trials of {scenario.gait.cycles} cycles, shards of "
-        f"{args.shard_size}, {args.repeats} repeats (medians)"
+        f"{' or '.join(map(str, sizes))}, {args.repeats} repeats (medians)"
     )
     rates, runs, busy = {}, {}, {}
     for label, executor, workers in [
@@ -217,9 +223,10 @@ def bench_backend(name, args):
 
 def bench_overhead(args, reference_trial_s):
     scenario = api.with_trials_and_seed(load_scenario(SCENARIO, OVERRIDES), args.overhead_trials)
+    size = args.shard_size or default_shard_size(Backend, args.overhead_trials, 1)
     print(
         f"\nexecutor and store cost per trial ({args.overhead_trials} trials, shards of "
-        f"{args.shard_size}, after the first shard arrives; medians of {args.repeats})"
+        f"{size}, after the first shard arrives; medians of {args.repeats})"
     )
     for what, backend in [
         ("scheduling only (1-sample records)", TinyBackend),
@@ -255,7 +262,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=32, help="trials per timed run")
     parser.add_argument("--repeats", type=int, default=3, help="runs per setting (medians)")
-    parser.add_argument("--shard-size", type=int, default=4, help="trials per shard")
+    parser.add_argument(
+        "--shard-size", type=int, default=None, help="trials per shard (default: as a run's)"
+    )
     parser.add_argument(
         "--overhead-trials", type=int, default=64, help="Drake-shaped trials for the per-trial cost"
     )

@@ -14,6 +14,7 @@ from undulate.execution import RunInterrupted
 from undulate.scenario import ScenarioError, validate_scenario
 from undulate.store import RunDirectoryMismatch
 from undulate.store import results as store_results
+from undulate.store.run_store import DEFAULT_SHARD_SIZE, default_shard_size
 
 TABLES = ("per_trial.csv", "per_config.csv")
 SWEEP = {"axes": [{"parameter": "terrain.perturbing_top_height_d", "values": [0.0, 0.9]}]}
@@ -136,19 +137,31 @@ def test_the_same_trials_with_one_and_two_workers(tmp_path, reference, fake_metr
 def test_results_do_not_depend_on_the_shard_size_a_backend_prefers_or_a_run_sets(
     tmp_path, reference, fake_metrics
 ):
-    large = api.run(scenario(), LargeShardToyBackend, out=tmp_path / "large", progress=False)
-    assert large.info["shard_size"] == 5
-    shards = json.loads((tmp_path / "large" / "manifest.json").read_text())["shards"]
+    out = tmp_path / "large"
+    large = api.run(scenario(), LargeShardToyBackend, out=out, workers=1, progress=False)
+    assert large.info["shard_size"] == 3  # 5 preferred, cut to leave two shards for the worker
+    shards = json.loads((out / "manifest.json").read_text())["shards"]
     assert [len(shard["trials"]) for shard in shards] == [3, 3]  # one shard per configuration
     assert_same_runs(large, reference)
     single = api.run(scenario(), ToyBackend, out=tmp_path / "one", shard_size=1, progress=False)
     assert_same_runs(single, reference)
-    default = api.run(scenario(count=5), ToyBackend, out=tmp_path / "four", progress=False)
-    assert json.loads((tmp_path / "four" / "run.json").read_text())["shard_size"] == 4
     # an existing run keeps the shard size it was created with
-    api.run(scenario(count=6), LargeShardToyBackend, out=tmp_path / "four", progress=False)
-    assert json.loads((tmp_path / "four" / "run.json").read_text())["shard_size"] == 4
-    assert default.n_stored == 10
+    extended = api.run(scenario(count=8), LargeShardToyBackend, out=out, progress=False)
+    assert extended.info["shard_size"] == 3 and extended.n_stored == 16
+    assert_same_runs(
+        api.load(out),
+        api.run(scenario(count=8), ToyBackend, out=tmp_path / "eight", progress=False),
+    )
+
+
+def test_the_default_shard_size_is_the_backend_s_preference_cut_to_two_shards_per_worker():
+    assert default_shard_size(ToyBackend) == DEFAULT_SHARD_SIZE == 4
+    assert default_shard_size(LargeShardToyBackend) == 5
+    assert default_shard_size(LargeShardToyBackend, n_trials=1000, workers=2) == 5
+    assert default_shard_size(LargeShardToyBackend, n_trials=12, workers=2) == 3
+    assert default_shard_size(ToyBackend, n_trials=4, workers=2) == 1
+    assert default_shard_size("rft", n_trials=5000, workers=2) == 100
+    assert default_shard_size("rft", n_trials=16, workers=2) == 4
 
 
 def test_tables_built_as_configurations_complete_equal_the_tables_built_at_once(tmp_path):

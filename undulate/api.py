@@ -246,8 +246,8 @@ def run(
         on_config_complete: called with (configuration, its one-row per-configuration table)
             when a configuration's last trial is stored during this call.
         shard_size: trials per shard for a new run (default: the backend's
-            `preferred_shard_size`, else 4); an existing run keeps its own. Results do not
-            depend on it.
+            `preferred_shard_size`, else 4, cut to leave two shards per worker); an existing run
+            keeps its own. Results do not depend on it.
         command: the command line to record (default: sys.argv).
 
     Returns the loaded results; `RunResults.n_failed` counts failed trials (the CLI exits
@@ -255,7 +255,7 @@ def run(
     after every finished trial is stored; ScenarioError (RunDirectoryMismatch,
     RunDirectoryBusy) on bad input, before anything runs.
     """
-    from undulate.store.run_store import RunStore
+    from undulate.store.run_store import RunStore, default_shard_size
 
     backend_cls = resolve_backend(backend)
     overrides = list(overrides)
@@ -264,6 +264,9 @@ def run(
     )
     choice = _execution(scenario, executor, workers, scheduler)
     run_dir = Path(out) if out is not None else default_run_dir(scenario, backend_cls)
+    if shard_size is None:  # what a new run takes; an existing one keeps its own
+        n_trials = len(configurations(scenario)) * scenario.trials.count
+        shard_size = default_shard_size(backend_cls, n_trials, choice["workers"])
     store = RunStore.open(
         run_dir,
         scenario,

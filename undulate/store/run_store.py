@@ -27,6 +27,7 @@ import dataclasses
 import datetime
 import hashlib
 import json
+import math
 import os
 import platform
 import socket
@@ -168,10 +169,19 @@ def backend_names(backend: str | type[Backend]) -> tuple[str, str]:
     return backend.name, f"{backend.__module__}:{backend.__qualname__}"
 
 
-def default_shard_size(backend: str | type[Backend]) -> int:
-    """Trials per shard of a new run: the backend's `preferred_shard_size`, else the default."""
+def default_shard_size(
+    backend: str | type[Backend], n_trials: int | None = None, workers: int | None = None
+) -> int:
+    """Trials per shard of a new run: the backend's `preferred_shard_size`, else the default.
+
+    Given the run's trial count and worker count, it is cut to leave at least two shards per
+    worker, so that a small run of a backend that prefers large shards still uses every core.
+    """
     preferred = _backend_class(backend).preferred_shard_size
-    return int(preferred) if preferred else DEFAULT_SHARD_SIZE
+    size = int(preferred) if preferred else DEFAULT_SHARD_SIZE
+    if n_trials and workers:
+        size = min(size, max(1, math.ceil(n_trials / (2 * workers))))
+    return size
 
 
 def _now() -> str:
