@@ -1,6 +1,8 @@
 """The Drake model against independent checks: kinematics, servo law, recording, determinism.
 
-Short trials (one gait cycle or less), so these run in the fast test step.
+Short trials (one gait cycle or less), so these run in the fast test step. They check mechanics,
+not physics, so the ones that simulate run at the paper's 10 ms step (`FAST`), five times
+cheaper than the default 2 ms; the recording test runs at the default, one step per sample.
 """
 
 from __future__ import annotations
@@ -13,11 +15,14 @@ from undulate.backends.drake import DrakeBackend, DrakeOptions
 from undulate.backends.drake.backend import _TrialRun, commanded_state
 from undulate.backends.drake.kinematics import module_centers_m
 from undulate.scenario import configurations, initial_conditions, trial_specs, validate_scenario
-from undulate.testing import check_backend
+from undulate.testing import check_backend, conformance_scenario
 from undulate.trajectory import CHANNELS, Outcome
 
 pydrake = pytest.importorskip("pydrake")
 pytestmark = pytest.mark.drake
+
+#: Options for the tests of mechanics: the 10 ms step, a fifth of the default's cost.
+FAST = DrakeOptions(time_step_s=0.01)
 
 
 def config_of(cycles=1.0, **sections):
@@ -93,7 +98,7 @@ def test_recorded_torque_is_the_clamped_implicit_pd_law(limit_Nm):
     # Independent of the plant's bookkeeping: u_n = clip(-kp (q_n - q*_n) - kd (v_n - v*_n), +-e)
     # with the end-of-step state; tolerance = spline error (1e-6 rad) times kp, plus solver noise.
     config = config_of(controller={"kind": "pd_position", "torque_limit_Nm": limit_Nm})
-    scene, _, start, context, simulator = started(config)
+    scene, _, start, context, simulator = started(config, FAST)
     simulator.AdvanceTo(1.5)
     state = scene.state_logger.FindLog(context)
     times, x = state.sample_times(), state.data().T
@@ -111,8 +116,10 @@ def test_recorded_torque_is_the_clamped_implicit_pd_law(limit_Nm):
 
 
 def test_record_has_every_channel_at_the_recording_rate():
+    # At the default step (2 ms) every 500 Hz sample falls on a step.
     config = config_of(cycles=0.5, termination=[{"kind": "time_limit"}])
     record = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    assert record.attrs["time_step_s"] == 0.002
     assert record.outcome == Outcome.TIME_LIMIT
     assert record.channels == CHANNELS
     assert record.n_samples == 501 and record.time_s[-1] == pytest.approx(1.0)
@@ -128,8 +135,8 @@ def test_record_has_every_channel_at_the_recording_rate():
 def test_same_seed_same_record_bit_for_bit_whatever_the_chunking():
     config = config_of(cycles=0.75)
     trial = trial_specs(config, 2)[1]
-    first = DrakeBackend().run_trial(config, trial)
-    backend = DrakeBackend(DrakeOptions(check_interval_s=0.13))
+    first = DrakeBackend(FAST).run_trial(config, trial)
+    backend = DrakeBackend(FAST.model_copy(update={"check_interval_s": 0.13}))
     backend.run_trial(config, trial_specs(config, 1)[0])  # the cached scene is reused afterwards
     again = backend.run_trial(config, trial)
     assert (first.outcome, first.reason) == (again.outcome, again.reason)
@@ -142,11 +149,11 @@ def test_rules_applied_during_the_run_equal_rules_applied_afterwards():
     # gives. A trapped rule that cannot be met (a wavelength in half a cycle) fires at t = 1 s.
     trapped = {"kind": "trapped", "window_cycles": 0.5, "min_progress_wavelengths": 1.0}
     config = config_of(termination=[trapped, {"kind": "time_limit"}])
-    during = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    during = DrakeBackend(FAST).run_trial(config, trial_specs(config, 1)[0])
     assert during.outcome == Outcome.TERMINATED and during.reason == "trapped"
     assert during.time_s[-1] == pytest.approx(1.0)
     long_config = config_of(termination=[{"kind": "time_limit"}])
-    long_run = DrakeBackend().run_trial(long_config, trial_specs(long_config, 1)[0])
+    long_run = DrakeBackend(FAST).run_trial(long_config, trial_specs(long_config, 1)[0])
     after = finish_trajectory(
         long_run, config.scenario.termination, config.termination_context(config.layout())
     )
@@ -157,7 +164,7 @@ def test_rules_applied_during_the_run_equal_rules_applied_afterwards():
 
 def test_non_finite_command_fails_the_trial_and_the_next_trial_runs(monkeypatch):
     config = config_of(cycles=0.5)
-    backend = DrakeBackend()
+    backend = DrakeBackend(FAST)
     original = _TrialRun._desired_trajectory
 
     def poisoned(self):
@@ -189,7 +196,7 @@ def test_an_exception_inside_drake_fails_the_trial_with_its_reason(monkeypatch):
 
     monkeypatch.setattr(analysis, "Simulator", Exploding)
     config = config_of(cycles=0.5)
-    record = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
+    record = DrakeBackend(FAST).run_trial(config, trial_specs(config, 1)[0])
     assert record.outcome == Outcome.FAILED
     assert "RuntimeError: solver gave up second line" in record.reason
     assert "\n" not in record.reason
@@ -216,7 +223,9 @@ def test_visualize_is_refused_outside_the_main_thread():
 
 
 def test_conformance_checks_pass():
-    check_backend(DrakeBackend)
+    scenario = conformance_scenario().resolved_dict()
+    scenario["backends"] = {"drake": {"time_step_s": FAST.time_step_s}}
+    check_backend(DrakeBackend, scenario)
 
 
 def test_a_rule_that_fired_before_a_failure_decides_the_outcome(monkeypatch):
@@ -238,7 +247,7 @@ def test_a_rule_that_fired_before_a_failure_decides_the_outcome(monkeypatch):
 
     trapped = {"kind": "trapped", "window_cycles": 0.25, "min_progress_wavelengths": 1.0}
     config = config_of(termination=[trapped, {"kind": "time_limit"}])
-    backend = DrakeBackend(DrakeOptions(check_interval_s=2.0))
+    backend = DrakeBackend(FAST.model_copy(update={"check_interval_s": 2.0}))
     monkeypatch.setattr(analysis, "Simulator", Exploding)
     record = backend.run_trial(config, trial_specs(config, 1)[0])
     assert record.outcome == Outcome.FAILED  # the failure comes first: nothing fired at t = 0

@@ -37,13 +37,16 @@ RTOL = 1e-5
 JOINT_METRICS = ("tracking_rms_error_rad", "tracking_lag_s", "gait_frequency_Hz")
 POSITION_METRICS = ("D_m", "D_lambda", "D_per_period_lambda", "max_X_lambda")
 TORQUE_METRICS = ("P_broad_over_P0", "P_broad_Nm2")
+#: The round trip checks the formats, not the physics: Drake at the paper's 10 ms step, a fifth
+#: of the cost of the default 2 ms.
+DRAKE_10_MS = "backends.drake.time_step_s=0.01"
 
 
 @pytest.fixture(scope="module")
 def drake_run():
-    """Two trials of three gait cycles in the periodic channel (about 3 s of Drake each)."""
+    """Two trials of three gait cycles in the periodic channel (under a second of Drake each)."""
     scenario = load_scenario(
-        ROOT / "scenarios" / "periodic.yaml", ["gait.cycles=3", "trials.count=2"]
+        ROOT / "scenarios" / "periodic.yaml", ["gait.cycles=3", "trials.count=2", DRAKE_10_MS]
     )
     config = configurations(scenario)[0]
     trials = trial_specs(config)
@@ -178,7 +181,7 @@ def test_undulate_run_of_the_replay_scenario_reproduces_the_drake_tables(tmp_pat
     drake_run = api.run(
         ROOT / "scenarios" / "periodic.yaml",
         "drake",
-        overrides=overrides,
+        overrides=[*overrides, DRAKE_10_MS],
         trials=2,
         workers=1,
         out=tmp_path / "drake",

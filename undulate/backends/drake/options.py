@@ -16,11 +16,12 @@ class DrakeOptions(StrictModel):
     """Options of the Drake backend (scenario section ``backends.drake``)."""
 
     time_step_s: float = Field(
-        0.01,
+        0.002,
         gt=0,
         le=0.02,
-        description="discrete step of the plant [s]; the paper's 10 ms; converged sweep "
-        "numbers need 2 ms (docs/physics/drake.md, section 7.4)",
+        description="discrete step of the plant [s]; 2 ms is the converged step "
+        "(docs/physics/drake.md, section 7.4); the paper's 10 ms runs about 5x faster but "
+        "makes the robot flip too early at h/d >= 0.3",
     )
     discrete_contact_approximation: Literal["lagged", "similar", "sap"] = Field(
         "sap",
