@@ -90,6 +90,8 @@ def test_beta_one_half_passes_where_golden_localizes(name):
     # At h = d the commensurate terrain (period lambda) still lets the robot through, while the
     # incommensurate one traps it within a cycle (Fig. 5B). docs/validation.md: MuJoCo does
     # terminate beta = 1/2 trials at 0.5 <= h/d <= 0.8, where caps as tall as a module push it up.
+    # Drake at its default 2 ms step (docs/physics/drake.md 7.3, these four trials): beta = 1/2
+    # 0.48 lambda per period with one termination in four, golden 0.013, all four terminated.
     full = ["sweep.axes=[{parameter: terrain.perturbing_top_height_d, values: [1.0]}]"]
     _, half = run(name, "scenarios/aa_beta_half.yaml", full)
     _, golden = run(name, "scenarios/aa_golden.yaml", full)
@@ -101,8 +103,9 @@ def test_beta_one_half_passes_where_golden_localizes(name):
 def test_beta_two_thirds_localizes_in_drake():
     # beta = 2/3 is rational, yet p = 2 != 1 and the robot localizes (paper Fig. 5B; the RFT's
     # Fig. 5A): at h/d = 0.8 travel collapses and trials terminate, while h = 0 stays ballistic.
-    # The bounds leave room for three trials: docs/physics/drake.md has 0.895 -> 0.018 lambda
-    # per period and P(termination) 0 -> 1 from six trials each.
+    # The bounds leave room for three trials: docs/physics/drake.md (7.3, default 2 ms step) has
+    # 0.895 -> 0.0013 lambda per period and P(termination) 0 -> 1 from four trials each (0.018
+    # from six at 10 ms).
     _, table = run(
         "drake",
         "scenarios/aa_beta_two_thirds.yaml",
