@@ -273,6 +273,11 @@ def test_a_changed_scenario_is_refused_and_the_run_directory_left_alone(tmp_path
         )
     with pytest.raises(RunDirectoryMismatch, match="backends.toy.n_samples: stored 10, given 11"):
         api.run(scenario(count=2, n_samples=11), ToyBackend, out=out, progress=False)
+    with pytest.raises(RunDirectoryMismatch) as caught:  # two differences, one line
+        api.run(
+            scenario(count=2, n_samples=11), ToyBackend, out=out, overrides=["terrain.beta=1/2"]
+        )
+    assert "\n" not in str(caught.value) and str(caught.value).count("stored") == 2
     assert (out / "manifest.json").read_bytes() == manifest
 
 

@@ -47,6 +47,22 @@ Overrides = Annotated[
 ScenarioPath = Annotated[Path, typer.Argument(help="The scenario YAML file.", show_default=False)]
 
 
+ExecutorOption = Annotated[
+    str | None,
+    typer.Option(
+        help="Where trials run: local (worker processes) or dask (default: the scenario's "
+        "execution.executor, else local)."
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        help="Dask scheduler address, e.g. tcp://10.0.0.1:8786 (with --executor dask; default: "
+        "$UNDULATE_DASK_SCHEDULER, else the scenario's, else a LocalCluster)."
+    ),
+]
+
+
 def _bad_input(message: str) -> NoReturn:
     for line in str(message).splitlines() or ["error"]:
         errors.print(f"[bold red]error:[/] {line}", highlight=False, markup=True, soft_wrap=True)
@@ -199,15 +215,8 @@ def run(
     seed: Annotated[
         int | None, typer.Option(help="The run's seed (overrides trials.seed).", min=0)
     ] = None,
-    executor: Annotated[
-        str, typer.Option(help="Where trials run: local (worker processes) or dask.")
-    ] = "local",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="Dask scheduler address, e.g. tcp://10.0.0.1:8786 (with --executor dask)."
-        ),
-    ] = None,
+    executor: ExecutorOption = None,
+    scheduler: SchedulerOption = None,
     visualize: Annotated[
         bool,
         typer.Option(help="Show the run live in Meshcat (Drake backend; runs in one process)."),
@@ -287,14 +296,20 @@ def _wait_for_interrupt(what: str) -> None:
 @app.command()
 def resume(
     run_dir: Annotated[Path, typer.Argument(help="An existing run directory.")],
-    workers: Annotated[int | None, typer.Option(help="Worker processes.", min=1)] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Worker processes (default: the machine's cores).", min=1)
+    ] = None,
+    executor: ExecutorOption = None,
+    scheduler: SchedulerOption = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run the trials a run directory is still missing."""
     from undulate import api
 
     try:
-        results = api.resume(run_dir, workers=workers, progress=progress)
+        results = api.resume(
+            run_dir, workers=workers, executor=executor, scheduler=scheduler, progress=progress
+        )
     except (ScenarioError, registry.UnknownPluginError, FileNotFoundError) as error:
         _bad_input(str(error))
     except KeyboardInterrupt:

@@ -302,7 +302,7 @@ def _read_head(run_dir: Path) -> tuple[dict[str, Any], Scenario]:
 def _check_same(
     run_dir: Path, info: dict[str, Any], stored: Scenario, scenario: Scenario, backend: str
 ) -> None:
-    """Raise `RunDirectoryMismatch` listing every difference that would change trial results."""
+    """Raise `RunDirectoryMismatch` naming, on one line, what would change trial results."""
     found = []
     if backend != info["backend"]:
         found.append(f"backend: stored {info['backend']!r}, given {backend!r}")
@@ -310,8 +310,8 @@ def _check_same(
     if found:
         shown = found[:8] + ([f"... and {len(found) - 8} more"] if len(found) > 8 else [])
         raise RunDirectoryMismatch(
-            f"{run_dir} holds a different experiment; choose another --out directory or resume "
-            "it with its own scenario. Differences:\n  " + "\n  ".join(shown)
+            f"{run_dir} holds a different experiment ({'; '.join(shown)}); choose another "
+            "--out directory or resume it with its own scenario"
         )
 
 
