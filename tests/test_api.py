@@ -281,6 +281,31 @@ def test_a_changed_scenario_is_refused_and_the_run_directory_left_alone(tmp_path
     assert (out / "manifest.json").read_bytes() == manifest
 
 
+class _SlowerToyOptions(ToyBackend.Options):
+    sleep_s: float = 0.001  # a default that changed since the run was made
+
+
+class _ChangedDefaultToyBackend(ToyBackend):
+    Options = _SlowerToyOptions
+
+
+def test_a_backend_default_changed_since_the_run_is_refused_on_resume(
+    tmp_path, fake_metrics, monkeypatch
+):
+    out = tmp_path / "run"
+    api.run(scenario(count=2), ToyBackend, out=out, workers=1, progress=False)
+    stored = json.loads((out / "run.json").read_text())["backend_options"]
+    assert stored["n_samples"] == 10 and stored["sleep_s"] == 0.0
+    with pytest.raises(RunDirectoryMismatch, match="backends.toy.sleep_s: stored 0.0, given 0.001"):
+        api.run(scenario(count=2), _ChangedDefaultToyBackend, out=out, progress=False)
+    monkeypatch.setattr(ToyBackend, "Options", _SlowerToyOptions)
+    with pytest.raises(RunDirectoryMismatch, match="other toy options") as caught:
+        api.resume(out, workers=1, progress=False)
+    assert "\n" not in str(caught.value)
+    monkeypatch.undo()
+    assert api.resume(out, workers=1, progress=False).n_stored == 4
+
+
 def test_bad_input_is_a_scenario_error_and_writes_nothing(tmp_path):
     out = tmp_path / "run"
     cases = [

@@ -298,6 +298,7 @@ def resume(
     store = RunStore.reopen(run_dir, command=command)
     try:
         backend_cls = _stored_backend(store.info)
+        store.check_backend(backend_cls)
         choice = _execution(store.scenario, executor, workers, scheduler)
     except BaseException:
         store.close()

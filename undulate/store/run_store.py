@@ -169,6 +169,35 @@ def backend_names(backend: str | type[Backend]) -> tuple[str, str]:
     return backend.name, f"{backend.__module__}:{backend.__qualname__}"
 
 
+def backend_options(backend: str | type[Backend], scenario: Scenario) -> dict[str, Any]:
+    """The backend's options for `scenario` with every default filled in, as plain data.
+
+    Stored in run.json, so that a resumed run notices a backend default that changed since
+    (scenario.resolved.yaml holds only what the scenario's ``backends`` section says).
+    """
+    cls = _backend_class(backend)
+    options = cls.options_from(scenario.backends.get(cls.name), scenario.name)
+    data: dict[str, Any] = json.loads(to_json(options.model_dump(mode="json")))
+    return data
+
+
+def check_backend_options(
+    run_dir: Path, info: dict[str, Any], backend: str | type[Backend], scenario: Scenario
+) -> None:
+    """Raise `RunDirectoryMismatch` if the backend's resolved options differ from the stored."""
+    stored = info.get("backend_options")
+    if stored is None:  # a run made before the options were stored
+        return
+    name = _backend_class(backend).name
+    found = differences(stored, backend_options(backend, scenario), f"backends.{name}")
+    if found:
+        raise RunDirectoryMismatch(
+            f"{run_dir} was run with other {name} options ({'; '.join(found[:8])}); set them "
+            f"in the scenario's backends.{name} section to resume it, or choose another --out "
+            "directory"
+        )
+
+
 def default_shard_size(
     backend: str | type[Backend], n_trials: int | None = None, workers: int | None = None
 ) -> int:
@@ -387,6 +416,7 @@ class RunStore:
             if (run_dir / RUN_FILE).exists():
                 info, stored = _read_head(run_dir)
                 _check_same(run_dir, info, stored, scenario, name)
+                check_backend_options(run_dir, info, backend, stored)
                 store = cls._open_locked(run_dir, lock)
                 store._extend(scenario.trials.count)
             else:
@@ -395,7 +425,7 @@ class RunStore:
                     run_dir,
                     lock,
                     scenario,
-                    name,
+                    backend,
                     path,
                     overrides,
                     _command(command),
@@ -428,7 +458,7 @@ class RunStore:
         run_dir: Path,
         lock: TextIO | None,
         scenario: Scenario,
-        backend: str,
+        backend_given: str | type[Backend],
         backend_class: str,
         overrides: list[str],
         command: list[str],
@@ -436,6 +466,8 @@ class RunStore:
     ) -> RunStore:
         if shard_size < 1:
             raise ValueError(f"shard_size must be at least 1, got {shard_size}")
+        backend_class_obj = _backend_class(backend_given)
+        backend = backend_class_obj.name
         versions = package_versions()
         info: dict[str, Any] = {
             "format": RUN_FORMAT,
@@ -447,6 +479,7 @@ class RunStore:
             "seed_derivation": "numpy SeedSequence(entropy=seed, spawn_key=(trial_index,))",
             "backend": backend,
             "backend_class": backend_class,
+            "backend_options": backend_options(backend_class_obj, scenario),
             "shard_size": shard_size,
             "versions": versions,
             "host": socket.gethostname(),
@@ -505,6 +538,10 @@ class RunStore:
             }
         )
         write_json_atomic(self.run_dir / RUN_FILE, self.info)
+
+    def check_backend(self, backend: type[Backend]) -> None:
+        """Raise `RunDirectoryMismatch` if `backend`'s options now resolve otherwise."""
+        check_backend_options(self.run_dir, self.info, backend, self.scenario)
 
     def note(self, **facts: Any) -> None:
         """Add facts (executor, workers) to this invocation's entry in run.json."""
