@@ -2,14 +2,15 @@
 
     nice -n 0 .venv/bin/python benchmarks/bench_drake.py [--repeats 5] [--variants]
 
-For the golden scenario at h = 0 and h = 0.65 d, hydroelastic (the default) and point contact,
-each trial runs its full 20 s (termination by time limit only, so every trial simulates the same
-time). Prints medians over `--repeats` trials (different initial phases), wall and CPU time per
-trial, the real-time factor (20 s / median wall time), the time spent inside Drake's
-`Simulator.AdvanceTo` and the scene build (once per configuration), and the machine's load
-average before and after, because the machine may be shared. `--variants` adds the contact
-settings docs/physics/drake.md compares (step, mesh resolution, hydroelastic floor and walls,
-contact approximation).
+For the golden scenario at h = 0 and h = 0.65 d, hydroelastic (the default) and point contact at
+the default 2 ms step, each trial runs its full 20 s (termination by time limit only, so every
+trial simulates the same time). Prints medians over `--repeats` trials (different initial
+phases), wall and CPU time per trial, the real-time factor (20 s / median wall time), the time
+spent inside Drake's `Simulator.AdvanceTo` and the scene build (once per configuration), and the
+machine's load average before and after, because the machine may be shared. `--variants` adds
+the settings docs/physics/drake.md compares: the paper's 10 ms step (four to five times faster,
+not converged), 5 ms and 20 ms steps, mesh resolution, hydroelastic floor and walls, contact
+approximation.
 """
 
 from __future__ import annotations
@@ -26,13 +27,14 @@ from undulate.scenario import configurations, load_scenario, trial_specs
 SCENARIO = "scenarios/aa_golden.yaml"
 
 CASES: list[tuple[str, dict[str, Any]]] = [
-    ("hydroelastic (default)", {}),
-    ("point contact", {"contact_model": "point"}),
+    ("hydroelastic (default, 2 ms)", {}),
+    ("point contact (2 ms)", {"contact_model": "point"}),
 ]
 
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
+    ("hydro, 10 ms step (the paper's)", {"time_step_s": 0.01}),
+    ("point, 10 ms step", {"contact_model": "point", "time_step_s": 0.01}),
     ("hydro, 5 ms step", {"time_step_s": 0.005}),
-    ("hydro, 2 ms step", {"time_step_s": 0.002}),
     ("hydro, boulder mesh 2 cm", {"boulder_resolution_hint_m": 0.02}),
     ("hydro, boulder mesh 5 mm", {"boulder_resolution_hint_m": 0.005}),
     ("hydro, floor and walls too", {"hydroelastic_floor_and_walls": True}),
@@ -57,7 +59,7 @@ def time_case(height_d: float, options: dict[str, Any], repeats: int) -> dict[st
     inside: list[float] = []
 
     class Timed(Simulator):
-        def AdvanceTo(self, t: float) -> Any:  # noqa: N802 - Drake's name
+        def AdvanceTo(self, t: float) -> Any:  # type: ignore[override]  # noqa: N802
             start = time.perf_counter()
             try:
                 return super().AdvanceTo(t)

@@ -1,8 +1,8 @@
 """The Drake model against independent checks: kinematics, servo law, recording, determinism.
 
 Short trials (one gait cycle or less), so these run in the fast test step. They check mechanics,
-not physics, so the ones that simulate run at the paper's 10 ms step (`FAST`), five times
-cheaper than the default 2 ms; the recording test runs at the default, one step per sample.
+not physics, so the ones that simulate run at the paper's 10 ms step (`FAST`), four to five
+times cheaper than the default 2 ms; the recording test runs at the default, one step per sample.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from undulate.trajectory import CHANNELS, Outcome
 pydrake = pytest.importorskip("pydrake")
 pytestmark = pytest.mark.drake
 
-#: Options for the tests of mechanics: the 10 ms step, a fifth of the default's cost.
+#: Options for the tests of mechanics: the 10 ms step, a quarter to a fifth of the default's cost.
 FAST = DrakeOptions(time_step_s=0.01)
 
 

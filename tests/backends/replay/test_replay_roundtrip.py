@@ -37,8 +37,8 @@ RTOL = 1e-5
 JOINT_METRICS = ("tracking_rms_error_rad", "tracking_lag_s", "gait_frequency_Hz")
 POSITION_METRICS = ("D_m", "D_lambda", "D_per_period_lambda", "max_X_lambda")
 TORQUE_METRICS = ("P_broad_over_P0", "P_broad_Nm2")
-#: The round trip checks the formats, not the physics: Drake at the paper's 10 ms step, a fifth
-#: of the cost of the default 2 ms.
+#: The round trip checks the formats, not the physics: Drake at the paper's 10 ms step, a quarter
+#: to a fifth of the cost of the default 2 ms.
 DRAKE_10_MS = "backends.drake.time_step_s=0.01"
 
 

@@ -20,7 +20,7 @@ class DrakeOptions(StrictModel):
         gt=0,
         le=0.02,
         description="discrete step of the plant [s]; 2 ms is the converged step "
-        "(docs/physics/drake.md, section 7.4); the paper's 10 ms runs about 5x faster but "
+        "(docs/physics/drake.md, section 7.4); the paper's 10 ms runs 4 to 5x faster but "
         "makes the robot flip too early at h/d >= 0.3",
     )
     discrete_contact_approximation: Literal["lagged", "similar", "sap"] = Field(
