@@ -28,13 +28,15 @@ from undulate.store import results as store_results
 pytestmark = pytest.mark.slow
 
 TESTS = Path(__file__).resolve().parents[1]
+# 36 trials of 0.25 s on 2 workers: a run lasts about 5 s, long enough that a signal sent after
+# its first shard lands mid-run even on a loaded machine.
 SCENARIO = {
     "name": "kill_test",
     "trials": {"count": 12, "seed": 3},
     "sweep": {
         "axes": [{"parameter": "terrain.perturbing_top_height_d", "values": [0.0, 0.4, 0.8]}]
     },
-    "backends": {"toy": {"n_samples": 200, "sleep_s": 0.1}},
+    "backends": {"toy": {"n_samples": 200, "sleep_s": 0.25}},
 }
 SCRIPT = """
 import json, sys, warnings
