@@ -262,6 +262,7 @@ def run(
     scenario = with_trials_and_seed(
         _scenario_for(scenario_or_path, overrides, backend_cls), trials, seed
     )
+    backend_cls.check_scenario(scenario)
     choice = _execution(scenario, executor, workers, scheduler)
     run_dir = Path(out) if out is not None else default_run_dir(scenario, backend_cls)
     if shard_size is None:  # what a new run takes; an existing one keeps its own

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ValidationError
 from undulate import registry
 from undulate.scenario.configuration import Configuration, TrialSpec
 from undulate.scenario.loading import ScenarioError, format_validation_error
+from undulate.scenario.schema import Scenario
 from undulate.spec import StrictModel
 from undulate.termination.base import TerminationContext, TerminationRuleSpec, first_termination
 from undulate.trajectory import Outcome, Trajectory
@@ -69,6 +70,16 @@ class Backend(abc.ABC):
         (the replay backend's logs) resolves them against `scenario_dir` here.
         """
         return section
+
+    @classmethod
+    def check_scenario(cls, scenario: Scenario) -> None:
+        """Refuse, before any trial runs, a scenario this backend cannot run.
+
+        Raises ScenarioError with one line naming the field. The default accepts every
+        scenario the schema accepts; a backend overrides it for what only it knows (the replay
+        backend: a recording for every trial).
+        """
+        return None
 
     @classmethod
     def for_configuration(cls, config: Configuration) -> Backend:

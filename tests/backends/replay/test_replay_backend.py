@@ -152,6 +152,11 @@ def test_glob_gives_one_trial_per_file_set_in_sorted_order(tmp_path):
     too_many = _scenario(tmp_path, {"files": files}, trials={"count": 3})
     with pytest.raises(ScenarioError, match=r"trials.count is 3 but backends.replay.files holds 2"):
         _replay(too_many)
+    # A run asking for more trials than recordings is refused before anything is written.
+    out = tmp_path / "run"
+    with pytest.raises(ScenarioError, match=r"trials.count is 5 but backends.replay.files holds 2"):
+        api.run(path, "replay", trials=5, out=out, workers=1, progress=False)
+    assert not out.exists()
 
 
 def test_joint_count_comes_from_the_log_and_must_match_the_robot(tmp_path):

@@ -38,6 +38,7 @@ from undulate.logs.base import (
 from undulate.logs.resample import GAP_FACTOR, interpolate, median_interval_s, uniform_times
 from undulate.scenario.configuration import Configuration, TrialSpec
 from undulate.scenario.loading import ScenarioError
+from undulate.scenario.schema import Scenario
 from undulate.termination.base import first_termination
 from undulate.trajectory import FloatArray, Outcome, Trajectory
 
@@ -57,6 +58,15 @@ _GLOB_CHARACTERS = set("*?[")
 
 def _option_error(field: str, problem: str) -> ScenarioError:
     return ScenarioError(f"backends.replay.{field}: {problem}")
+
+
+def _check_count(count: int, n_recordings: int) -> None:
+    """One trial per recording: more trials than recordings is a scenario error."""
+    if count > n_recordings:
+        raise ScenarioError(
+            f"trials.count is {count} but backends.replay.files holds {n_recordings} "
+            f"recording(s), one per trial; set trials.count: {n_recordings} or name more files"
+        )
 
 
 def _expand(pattern: str, base_dir: Path) -> list[Path]:
@@ -216,16 +226,16 @@ class ReplayBackend(Backend):
             self._recordings = [rec for files in self.file_sets() for rec in reader.read(files)]
         return self._recordings
 
+    @classmethod
+    def check_scenario(cls, scenario: Scenario) -> None:
+        """Refuse more trials than the logs hold recordings (read here, once, before the run)."""
+        backend = cls(cls.options_from(scenario.backends.get(cls.name), scenario.name))
+        _check_count(scenario.trials.count, len(backend.recordings()))
+
     def run_trial(self, config: Configuration, trial: TrialSpec) -> Trajectory:
         """Replay the recording of this trial's index."""
         recordings = self.recordings()
-        count = config.scenario.trials.count
-        if count > len(recordings) or trial.trial_index >= len(recordings):
-            raise ScenarioError(
-                f"trials.count is {count} but backends.replay.files holds {len(recordings)} "
-                f"recording(s), one per trial; set trials.count: {len(recordings)} or name more "
-                "files"
-            )
+        _check_count(max(config.scenario.trials.count, trial.trial_index + 1), len(recordings))
         return self._replay(config, trial, recordings[trial.trial_index])
 
     def run_trials(self, config: Configuration, trials: Sequence[TrialSpec]) -> list[Trajectory]:
