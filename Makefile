@@ -35,11 +35,12 @@ test-fast: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/pytest -m "slow" -q || [ $$? -eq 5 ]
 
-## Headless Chromium for the report's browser test (Debian package; needs root or sudo).
+## Headless Chromium for the report's browser test (Debian package; as root or with sudo).
 browser-deps:
 	@command -v chromium >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 \
-	     && apt-get update -qq && apt-get install -y -qq chromium >/dev/null; then :; \
+	  if [ "$$(id -u)" = 0 ]; then root=""; elif sudo -n true 2>/dev/null; then root="sudo -n"; else root=none; fi; \
+	  if [ "$$root" != none ] && command -v apt-get >/dev/null 2>&1 \
+	     && $$root apt-get update -qq && $$root apt-get install -y -qq chromium >/dev/null; then :; \
 	  else echo "chromium not installed: the browser test will be skipped (sudo apt-get install chromium)"; fi; }
 
 clean:
