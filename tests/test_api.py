@@ -76,13 +76,20 @@ def fake_metrics(monkeypatch):
     return fake
 
 
+def run_toy(out, **options):
+    """The toy scenario on one worker in shards of two, without a progress bar."""
+    return api.run(
+        scenario(), ToyBackend, out=out, workers=1, shard_size=2, progress=False, **options
+    )
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """An uninterrupted run on one worker, the result every other way of running must give."""
     out = tmp_path_factory.mktemp("reference") / "run"
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(store_results, "metrics_module", FakeMetrics)
-        return api.run(scenario(), ToyBackend, out=out, workers=1, shard_size=2, progress=False)
+        return run_toy(out)
 
 
 def test_run_stores_every_trial_reports_each_configuration_and_writes_the_tables(
@@ -178,15 +185,7 @@ def test_tables_built_as_configurations_complete_equal_the_tables_built_at_once(
 
     reported = []
     out = tmp_path / "run"
-    api.run(
-        scenario(),
-        ToyBackend,
-        out=out,
-        workers=1,
-        shard_size=2,
-        progress=False,
-        on_config_complete=lambda config, rows: reported.append(config.index),
-    )
+    run_toy(out, on_config_complete=lambda config, rows: reported.append(config.index))
     assert reported == [0, 1]
     assert tables_of(out) == tables_at_once(out)
 
@@ -195,15 +194,7 @@ def test_tables_built_as_configurations_complete_equal_the_tables_built_at_once(
 
     partial = tmp_path / "partial"  # the first configuration before, the second during resume
     with pytest.raises(RunInterrupted):
-        api.run(
-            scenario(),
-            ToyBackend,
-            out=partial,
-            workers=1,
-            shard_size=2,
-            progress=False,
-            on_config_complete=stop,
-        )
+        run_toy(partial, on_config_complete=stop)
     api.resume(partial, workers=1, progress=False, on_config_complete=lambda c, r: None)
     assert tables_of(partial) == tables_at_once(partial) == tables_of(out)
 
@@ -216,15 +207,7 @@ def test_an_interrupted_run_keeps_its_finished_trials_and_resume_runs_only_the_r
 
     out = tmp_path / "run"
     with pytest.raises(RunInterrupted) as caught:
-        api.run(
-            scenario(),
-            ToyBackend,
-            out=out,
-            workers=1,
-            shard_size=2,
-            progress=False,
-            on_config_complete=stop,
-        )
+        run_toy(out, on_config_complete=stop)
     assert isinstance(caught.value, KeyboardInterrupt)
     assert "undulate resume" in str(caught.value) and str(out) in str(caught.value)
     partial = api.load(out)
