@@ -373,9 +373,8 @@ def _complete(
     return load_run(store.run_dir)
 
 
-#: One configuration's rows of the per-trial and per-configuration tables, as built by
-#: `undulate.metrics.build_tables` (records, so that merging them repeats how it builds frames).
-_ConfigTables = tuple[list[dict[str, Any]], list[dict[str, Any]]]
+#: One configuration's per-trial and per-configuration tables, as `metrics.build_tables` gives.
+_ConfigTables = tuple["pd.DataFrame", "pd.DataFrame"]
 
 
 def _config_complete(
@@ -410,14 +409,12 @@ def _config_complete(
     metrics = metrics_module()
     if metrics is not None:
         per_trial, rows = metrics.build_tables([(config, store.trajectories(config.index))])
-        built = (per_trial.to_dict("records"), rows.to_dict("records"))
+        built = (per_trial, rows)
     callback(config, rows)
     return built
 
 
-def _merged_tables(
-    parts: Sequence[tuple[pd.DataFrame, pd.DataFrame]],
-) -> tuple[pd.DataFrame, pd.DataFrame]:
+def _merged_tables(parts: Sequence[_ConfigTables]) -> _ConfigTables:
     """The tables `build_tables` gives for all configurations, from its tables of some of them.
 
     Frames are rebuilt from the rows as `build_tables` builds them (columns: the first
@@ -458,28 +455,17 @@ def _write_tables(store: RunStore, built: dict[int, _ConfigTables] | None = None
             stacklevel=3,
         )
         return
-    import pandas as pd
-
     built = built or {}
     stored = [
         config
         for config in store.configurations
         if store.missing(config.index) != list(range(store.scenario.trials.count))
     ]
-    fresh = [config for config in stored if config.index not in built]
-    if not any(config.index in built for config in stored):
-        per_trial, per_config = metrics.build_tables(
-            (config, store.trajectories(config.index)) for config in fresh
-        )
-    else:
-        parts = [
-            (pd.DataFrame(built[c.index][0]), pd.DataFrame(built[c.index][1]))
-            for c in stored
-            if c.index in built
-        ]
-        if fresh:
-            parts.append(metrics.build_tables((c, store.trajectories(c.index)) for c in fresh))
-        per_trial, per_config = _merged_tables(parts)
+    parts = [built[c.index] for c in stored if c.index in built]
+    fresh = [c for c in stored if c.index not in built]
+    if fresh:
+        parts.append(metrics.build_tables((c, store.trajectories(c.index)) for c in fresh))
+    per_trial, per_config = parts[0] if len(parts) == 1 else _merged_tables(parts)
     metrics.write_tables(per_trial, per_config, store.run_dir)
     store.mark_tables_written()
 

@@ -408,14 +408,14 @@ class RunStore:
         `DEFAULT_SHARD_SIZE`) applies to a new run only: an existing run keeps its own.
         """
         run_dir = Path(run_dir)
-        name, path = backend_names(backend)
+        backend = _backend_class(backend)
         overrides = list(overrides)
         run_dir.mkdir(parents=True, exist_ok=True)
         lock = _acquire_lock(run_dir)
         try:
             if (run_dir / RUN_FILE).exists():
                 info, stored = _read_head(run_dir)
-                _check_same(run_dir, info, stored, scenario, name)
+                _check_same(run_dir, info, stored, scenario, backend.name)
                 check_backend_options(run_dir, info, backend, stored)
                 store = cls._open_locked(run_dir, lock)
                 store._extend(scenario.trials.count)
@@ -426,7 +426,6 @@ class RunStore:
                     lock,
                     scenario,
                     backend,
-                    path,
                     overrides,
                     _command(command),
                     shard_size or default_shard_size(backend),
@@ -458,16 +457,14 @@ class RunStore:
         run_dir: Path,
         lock: TextIO | None,
         scenario: Scenario,
-        backend_given: str | type[Backend],
-        backend_class: str,
+        backend: type[Backend],
         overrides: list[str],
         command: list[str],
         shard_size: int,
     ) -> RunStore:
         if shard_size < 1:
             raise ValueError(f"shard_size must be at least 1, got {shard_size}")
-        backend_class_obj = _backend_class(backend_given)
-        backend = backend_class_obj.name
+        name, path = backend_names(backend)
         versions = package_versions()
         info: dict[str, Any] = {
             "format": RUN_FORMAT,
@@ -477,9 +474,9 @@ class RunStore:
             "scenario_key": identity_key(scenario),
             "seed": scenario.trials.seed,
             "seed_derivation": "numpy SeedSequence(entropy=seed, spawn_key=(trial_index,))",
-            "backend": backend,
-            "backend_class": backend_class,
-            "backend_options": backend_options(backend_class_obj, scenario),
+            "backend": name,
+            "backend_class": path,
+            "backend_options": backend_options(backend, scenario),
             "shard_size": shard_size,
             "versions": versions,
             "host": socket.gethostname(),
