@@ -1,7 +1,7 @@
 import sys
 import types
 import warnings
-from importlib.metadata import EntryPoint
+from importlib.metadata import EntryPoint, EntryPoints
 
 import pytest
 
@@ -13,6 +13,39 @@ def test_builtins_resolve_lazily():
     assert registry.get("terrains", "aubry_andre") is AubryAndreTerrain
     assert "rft" in registry.names("backends")
     assert all(entry.source == "built-in" for entry in registry.entries("termination_rules"))
+
+
+def test_a_builtin_name_is_found_without_reading_entry_points(monkeypatch):
+    def unread():
+        raise AssertionError("the installed entry points were read")
+
+    monkeypatch.setattr(registry, "entry_points", unread)
+    registry.refresh()
+    try:
+        assert registry.get("gaits", "serpenoid").__name__ == "SerpenoidGait"
+        with pytest.raises(AssertionError, match="entry points were read"):
+            registry.get("gaits", "slither")
+    finally:
+        registry.refresh()
+
+
+def test_entry_points_are_read_once_for_every_kind(monkeypatch):
+    calls = []
+
+    def counted():
+        calls.append("all")
+        return EntryPoints([EntryPoint("extra", "x:y", "undulate.metrics")])
+
+    monkeypatch.setattr(registry, "entry_points", counted)
+    registry.refresh()
+    try:
+        for kind in registry.KINDS:
+            registry.entries(kind)
+        assert calls == ["all"]
+        assert [e.name for e in registry.entries("metrics") if e.source != "built-in"] == ["extra"]
+        assert all(e.source == "built-in" for e in registry.entries("terrains"))
+    finally:
+        registry.refresh()
 
 
 def test_unknown_name_lists_known_ones():
@@ -44,8 +77,8 @@ def test_code_registration_and_builtin_names_are_protected():
 
 
 def _fake_entry_points(monkeypatch, points):
-    def fake(group=None):
-        return [p for p in points if p.group == group]
+    def fake():
+        return EntryPoints(points)
 
     monkeypatch.setattr(registry, "entry_points", fake)
     registry.refresh()

@@ -28,7 +28,6 @@ from undulate.plan import (
     plan_run,
     plan_scenario,
 )
-from undulate.results import RunResults, format_run_info, load_run, run_info
 from undulate.scenario import Configuration, Scenario, ScenarioError, trial_specs
 
 if TYPE_CHECKING:
@@ -36,6 +35,9 @@ if TYPE_CHECKING:
     import xarray as xr
 
     from undulate.execution.progress import RunProgress
+    from undulate.results import RunResults, format_run_info
+    from undulate.results import load_run as load
+    from undulate.results import run_info as info
     from undulate.store.run_store import BackendFacts, RunStore
     from undulate.viz import RunViewer, TrajectoryView
     from undulate.viz.summary import TextTable
@@ -44,11 +46,23 @@ if TYPE_CHECKING:
 #: row(s) as a one-row DataFrame from `undulate.metrics.build_tables`).
 ConfigCallback = Callable[[Configuration, "pd.DataFrame"], None]
 
-#: `undulate.load`: the results of a run directory.
-load = load_run
+#: The names this module gives from `undulate.results`, imported when first asked for: the run
+#: store (and numpy) are not needed to validate a scenario (benchmarks/bench_startup.py).
+_FROM_RESULTS = {
+    "RunResults": "RunResults",
+    "format_run_info": "format_run_info",
+    "load": "load_run",  # `undulate.load`: the results of a run directory
+    "info": "run_info",  # what a run directory holds (`undulate info`), from its record alone
+}
 
-#: What a run directory holds (`undulate info`), from its record and manifest alone.
-info = run_info
+
+def __getattr__(name: str) -> Any:
+    if name not in _FROM_RESULTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from undulate import results
+
+    value = globals()[name] = getattr(results, _FROM_RESULTS[name])
+    return value
 
 
 def validate(path: str | Path | Scenario, overrides: Iterable[str] = ()) -> Scenario:
@@ -404,6 +418,8 @@ def _complete(
             store.flush(force=True)
             raise RunInterrupted(store.run_dir, len(store.completed()), n_planned) from None
         _write_tables(store, tables)
+    from undulate.results import load_run
+
     return load_run(store.run_dir)
 
 
@@ -586,6 +602,7 @@ def compare(
     returned, not warned about.
     """
     from undulate.compare import compare_runs, headline_metrics, headline_rows, write_comparison
+    from undulate.results import load_run
 
     if len({Path(p).resolve() for p in run_dirs}) < len(run_dirs):
         raise ScenarioError("compare: a run directory is given more than once")
@@ -614,6 +631,7 @@ def to_xarray(results: RunResults) -> xr.Dataset:
 def export(run_dir: str | Path, format: str, out: str | Path | None = None) -> Path:
     """Write a run's trajectories as netCDF or Zarr (`undulate export`); returns the path."""
     from undulate.export import export_run
+    from undulate.results import load_run
 
     return export_run(load_run(run_dir), format, out)
 

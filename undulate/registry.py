@@ -104,10 +104,21 @@ def _check_kind(kind: str) -> None:
 
 
 @functools.cache
+def _installed_entry_points() -> Any:
+    """Every installed entry point, read once for all kinds (`select` picks a group).
+
+    Reading the installed distributions' metadata is the slow part of a lookup (each group
+    asked for separately reads all of it again), so it is done once, and only when a name that
+    is not built in is asked for.
+    """
+    return entry_points()
+
+
+@functools.cache
 def _entry_point_entries(kind: str) -> tuple[Entry, ...]:
     found = []
     seen: dict[str, str] = {}
-    for ep in entry_points(group=f"undulate.{kind}"):
+    for ep in _installed_entry_points().select(group=f"undulate.{kind}"):
         dist = ep.dist.name if ep.dist is not None else "unknown distribution"
         version = ep.dist.version if ep.dist is not None else "?"
         if ep.name in _BUILTINS[kind] or ep.name in seen:
@@ -140,7 +151,16 @@ def names(kind: str) -> list[str]:
 
 
 def get(kind: str, name: str) -> Any:
-    """The object registered under `name`; `UnknownPluginError` lists the known names."""
+    """The object registered under `name`; `UnknownPluginError` lists the known names.
+
+    A built-in name is found without reading the installed entry points: built-ins come first
+    and no plugin may take their names, so the answer is the same, and a scenario of built-in
+    kinds validates faster.
+    """
+    _check_kind(kind)
+    target = _BUILTINS[kind].get(name)
+    if target is not None:
+        return Entry(kind, name, "built-in", target).load()
     for entry in entries(kind):
         if entry.name == name:
             return entry.load()
@@ -171,4 +191,5 @@ def unregister(kind: str, name: str) -> None:
 
 def refresh() -> None:
     """Forget cached entry points (after installing a plugin into a running interpreter)."""
+    _installed_entry_points.cache_clear()
     _entry_point_entries.cache_clear()

@@ -15,12 +15,27 @@ from __future__ import annotations
 
 import dataclasses
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
-FloatArray = NDArray[np.floating[Any]]
+    FloatArray = NDArray[np.floating[Any]]
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`), whose
+# termination rules name `Outcome`, does not load it (benchmarks/bench_startup.py).
+
+
+def __getattr__(name: str) -> Any:
+    """`FloatArray`, the channels' array type, made when a module first imports it."""
+    if name == "FloatArray":
+        import numpy as np
+        from numpy.typing import NDArray
+
+        alias = globals()[name] = NDArray[np.floating[Any]]
+        return alias
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class Outcome(StrEnum):
@@ -75,6 +90,8 @@ class Trajectory:
     attrs: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        import numpy as np
+
         self.outcome = Outcome(self.outcome)
         self.time_s = np.asarray(self.time_s, dtype=float)
         n_samples = self.time_s.shape[0]

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import abc
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING
 
 from undulate.spec import PluginSpec
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 
 class GaitSpec(PluginSpec, abc.ABC):

@@ -13,8 +13,14 @@ so two neighbours bent by alpha are p cos(alpha/2) apart, not p. Every consumer 
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 def chain_offsets_m(
@@ -26,6 +32,8 @@ def chain_offsets_m(
         joint_angles_rad: (T, N) joint angles [rad]; joint m turns module m relative to m-1.
         link_pitch_m: distance between neighbouring module centers of the straight chain [m].
     """
+    import numpy as np
+
     angles = np.atleast_2d(np.asarray(joint_angles_rad, dtype=float))
     n_samples = angles.shape[0]
     headings = np.concatenate([np.zeros((n_samples, 1)), np.cumsum(angles, axis=1)], axis=1)
@@ -49,6 +57,8 @@ def chain_points_m(
         x axis is the mean direction from tail to head, so the shape can be drawn or placed
         without knowing where the body actually was (a joint log carries no position).
     """
+    import numpy as np
+
     points = chain_offsets_m(joint_angles_rad, link_pitch_m)[..., :2]
     points -= points.mean(axis=1, keepdims=True)
     axis = points[:, 0, :] - points[:, -1, :]

@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 def half_cosine_ramp(
@@ -16,6 +21,8 @@ def half_cosine_ramp(
     Its rate is zero at both ends, so a command multiplied by it starts from rest and joins the
     full gait without a jump in rate. `ramp_s` T <= 0 means no ramp: r = 1, dr/dt = 0.
     """
+    import numpy as np
+
     if ramp_s <= 0:
         return np.ones_like(time_s), np.zeros_like(time_s)
     u = np.clip(time_s / ramp_s, 0.0, 1.0)

@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import numpy as np
-from numpy.typing import NDArray
 from pydantic import Field
 
 from undulate.gait.base import GaitSpec
 from undulate.gait.ramp import half_cosine_ramp
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 class SerpenoidGait(GaitSpec):
@@ -59,6 +64,8 @@ class SerpenoidGait(GaitSpec):
     def _phase(
         self, time_s: NDArray[np.floating], n_joints: int, phase_rad: float
     ) -> NDArray[np.floating]:
+        import numpy as np
+
         m = np.arange(1, n_joints + 1)
         step = self.spatial_phase_step_rad(n_joints)
         return step * m[None, :] - self.omega_rad_s * time_s[:, None] + phase_rad
@@ -67,6 +74,8 @@ class SerpenoidGait(GaitSpec):
         self, time_s: NDArray[np.floating], n_joints: int, phase_rad: float = 0.0
     ) -> NDArray[np.floating]:
         """(T, N) commanded joint angles [rad]."""
+        import numpy as np
+
         time_s = np.atleast_1d(np.asarray(time_s, dtype=float))
         r, _ = self._ramp(time_s)
         amplitude = math.radians(self.amplitude_deg)
@@ -76,6 +85,8 @@ class SerpenoidGait(GaitSpec):
         self, time_s: NDArray[np.floating], n_joints: int, phase_rad: float = 0.0
     ) -> NDArray[np.floating]:
         """(T, N) joint angular velocities of the command [rad/s]."""
+        import numpy as np
+
         time_s = np.atleast_1d(np.asarray(time_s, dtype=float))
         r, dr = self._ramp(time_s)
         amplitude = math.radians(self.amplitude_deg)

@@ -7,14 +7,18 @@ import dataclasses
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from typing import Any, overload
-
-import numpy as np
+from typing import TYPE_CHECKING, Any, overload
 
 from undulate.scenario.loading import ScenarioError, set_path, validate_scenario
 from undulate.scenario.schema import Scenario
 from undulate.termination.base import TerminationContext
 from undulate.terrain.layout import TerrainLayout
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -82,15 +86,21 @@ class TrialSpec:
 
     def seed_sequence(self) -> np.random.SeedSequence:
         """The trial's SeedSequence."""
+        import numpy as np
+
         return np.random.SeedSequence(entropy=self.run_seed, spawn_key=(self.trial_index,))
 
     @property
     def seed(self) -> int:
         """A 64-bit integer that identifies the trial's random stream (for the record)."""
+        import numpy as np
+
         return int(self.seed_sequence().generate_state(1, dtype=np.uint64)[0])
 
     def rng(self) -> np.random.Generator:
         """A fresh generator for this trial; initial conditions are its first two draws."""
+        import numpy as np
+
         return np.random.default_rng(self.seed_sequence())
 
 

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
-import numpy as np
 from pydantic import Field
 
 from undulate.termination.base import TerminationContext, TerminationRuleSpec
 from undulate.trajectory import Outcome, Trajectory
 
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
+
 
 def _first_true(mask: Any) -> int | None:
+    import numpy as np
+
     hits = np.flatnonzero(np.asarray(mask))
     return int(hits[0]) if hits.size else None
 
@@ -69,6 +73,8 @@ class TrappedRule(TerminationRuleSpec):
 
     def first_trigger(self, trajectory: Trajectory, context: TerminationContext) -> int | None:
         """First sample, a window past the transient, whose advance over the window is too small."""
+        import numpy as np
+
         if trajectory.com_m is None:
             return None
         t = trajectory.time_s
@@ -94,6 +100,8 @@ class OverloadRule(TerminationRuleSpec):
 
     def first_trigger(self, trajectory: Trajectory, context: TerminationContext) -> int | None:
         """First sample at which some joint has been saturated for `duration_s`."""
+        import numpy as np
+
         if trajectory.joint_torques_Nm is None or trajectory.n_samples == 0:
             return None
         torque = np.abs(trajectory.joint_torques_Nm)

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import numpy as np
 from pydantic import Field, field_validator
 
 from undulate.terrain.channel import BoulderChannelTerrain
 from undulate.terrain.layout import BoulderRow, TerrainLayout
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 #: The golden-mean commensurability of the paper, (sqrt(5) - 1) / 2.
 GOLDEN_BETA = (math.sqrt(5.0) - 1.0) / 2.0
@@ -59,6 +64,8 @@ class AubryAndreTerrain(BoulderChannelTerrain):
         self, body_wavelength_m: float, rng: np.random.Generator | None = None
     ) -> TerrainLayout:
         """Boulder positions and heights for the channel."""
+        import numpy as np
+
         a = self.base_spacing(body_wavelength_m)
         xs, tops, labels = [], [], []
         for row, spacing, top_d, start in (

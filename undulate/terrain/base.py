@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import abc
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from undulate.spec import PluginSpec
 from undulate.terrain.layout import TerrainLayout
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 class TerrainSpec(PluginSpec, abc.ABC):

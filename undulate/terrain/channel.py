@@ -10,13 +10,19 @@ boulders go; the channel's fields, their defaults and checks, and the assembly o
 from __future__ import annotations
 
 import abc
+from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
 from pydantic import Field, model_validator
 
 from undulate.terrain.base import TerrainSpec
 from undulate.terrain.layout import TerrainLayout
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 class BoulderChannelTerrain(TerrainSpec, abc.ABC):
@@ -60,6 +66,8 @@ class BoulderChannelTerrain(TerrainSpec, abc.ABC):
 
         A boulder whose top is at or below the floor does not exist and is left out.
         """
+        import numpy as np
+
         keep = top_heights_m > 0
         x, tops, labels = x_m[keep], top_heights_m[keep], rows[keep]
         order = np.argsort(x, kind="stable")

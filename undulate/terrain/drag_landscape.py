@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import numpy as np
 from pydantic import Field, field_validator
 
 from undulate.terrain.aubry_andre import GOLDEN_BETA, parse_beta
 from undulate.terrain.base import TerrainSpec
 from undulate.terrain.layout import TerrainLayout
+
+if TYPE_CHECKING:
+    import numpy as np
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 class DragLandscapeTerrain(TerrainSpec):
@@ -46,6 +51,8 @@ class DragLandscapeTerrain(TerrainSpec):
         self, body_wavelength_m: float, rng: np.random.Generator | None = None
     ) -> TerrainLayout:
         """An empty channel: this terrain acts through drag, not through boulders."""
+        import numpy as np
+
         return TerrainLayout(
             channel_length_m=self.channel_length_m,
             channel_width_m=self.channel_width_m,

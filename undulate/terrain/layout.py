@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 from enum import IntEnum
+from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+# numpy is imported where it computes, so validating a scenario (`undulate validate`) does not
+# load it (benchmarks/bench_startup.py).
 
 
 class BoulderRow(IntEnum):
@@ -55,6 +60,8 @@ class TerrainLayout:
 
     def footprint_radii_m(self) -> NDArray[np.floating]:
         """(B,) radius of each boulder's circle of contact with the floor [m]."""
+        import numpy as np
+
         z = self.boulder_centers_m[:, 2]
         r = self.boulder_radii_m
         return np.sqrt(np.clip(r**2 - np.minimum(z, 0.0) ** 2, 0.0, None))
@@ -63,6 +70,8 @@ class TerrainLayout:
         self, x_m: NDArray[np.floating], y_m: NDArray[np.floating]
     ) -> NDArray[np.floating]:
         """Terrain surface height above the floor at points (x, y) [m] (0 where no boulder)."""
+        import numpy as np
+
         x = np.asarray(x_m, dtype=float)[..., None]
         y = np.asarray(y_m, dtype=float)[..., None]
         c = self.boulder_centers_m
