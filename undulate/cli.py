@@ -16,8 +16,8 @@ from typing import Annotated, Any, NoReturn
 
 import typer
 
-# Start-up stays fast (docs/scaling.md, benchmarks/bench_startup.py): this module imports no
-# numerical library, no pydantic model and no plugin; each command imports what it needs.
+# Start-up stays fast (benchmarks/bench_startup.py): this module imports no numerical library,
+# no pydantic model and no plugin; each command imports what it needs (tests/test_startup.py).
 
 app = typer.Typer(
     name="undulate",
