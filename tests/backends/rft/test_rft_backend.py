@@ -13,7 +13,7 @@ from undulate import registry
 from undulate.api import validate
 from undulate.backends.base import BackendError, get_backend
 from undulate.backends.rft import RFTBackend, integrate
-from undulate.backends.rft.mapping import landscape_for
+from undulate.backends.rft.mapping import boulder_calibration, landscape_for
 from undulate.scenario import (
     ScenarioError,
     configurations,
@@ -112,13 +112,15 @@ def test_shipped_scenarios_sweep_gamma_over_delta_and_keep_the_full_record(path)
 
 
 def test_boulders_map_to_drag_by_exposed_height():
-    """Gamma/Delta = h/s; each row's term is zero at its boulders, positive behind them (the
-    flank the body reaches first) and negative ahead."""
+    """The height_ratio map: Gamma/Delta = h/s; each row's term is zero at its boulders,
+    positive behind them (the flank the body reaches first) and negative ahead."""
     terrain = AubryAndreTerrain(
         base_top_height_d=0.2, perturbing_top_height_d=0.5, perturbing_offset_m=0.01
     )
-    landscape, delta, gamma, spacing = landscape_for(terrain, 0.31, boulder_drag_per_d=16.5)
-    assert (delta, gamma) == pytest.approx((16.5 * 0.2, 16.5 * 0.5))
+    landscape, delta, gamma, spacing = landscape_for(
+        terrain, 0.31, boulder_drag_per_d=16.5, boulder_map="height_ratio"
+    )
+    assert (delta, gamma) == (16.5 * 0.2, 16.5 * 0.5)
     assert gamma / delta == pytest.approx(0.5 / 0.2)
     assert spacing == pytest.approx(0.155)
     layout = terrain.layout(0.31)
@@ -128,7 +130,8 @@ def test_boulders_map_to_drag_by_exposed_height():
         assert np.allclose(term(centers), 0.0, atol=1e-12 * amplitude)
         assert np.all(term(centers - 1e-3) > 0) and np.all(term(centers + 1e-3) < 0)
     flat = AubryAndreTerrain(perturbing_top_height_d=0.0)
-    assert landscape_for(flat, 0.31, 16.5)[0].n_terms == 1
+    for boulder_map in ("height_ratio", "calibrated"):
+        assert landscape_for(flat, 0.31, 16.5, boulder_map)[0].n_terms == 1
 
 
 def row_term(landscape, index):
@@ -140,13 +143,24 @@ def row_term(landscape, index):
     return term
 
 
-def test_boulder_scenario_runs_with_the_mapped_drag():
-    scenario = load_scenario(ROOT / "scenarios" / "aa_golden.yaml", ["trials.count=2"])
+@pytest.mark.parametrize("boulder_map", ["calibrated", "height_ratio"])
+def test_boulder_scenario_runs_with_the_mapped_drag(boulder_map):
+    """The calibrated map is the default; each map's Gamma/Delta reaches the records."""
+    overrides = ["trials.count=2"]
+    if boulder_map != "calibrated":
+        overrides.append(f"backends.rft.boulder_map={boulder_map}")
+    scenario = load_scenario(ROOT / "scenarios" / "aa_golden.yaml", overrides)
     config = configurations(scenario)[2]
     records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
     assert len(records) == 2
     h = config.scenario.terrain.perturbing_top_height_d
-    assert records[0].attrs["gamma"] / records[0].attrs["delta"] == pytest.approx(h / 0.2)
+    s = config.scenario.terrain.base_top_height_d
+    per_h = (
+        boulder_calibration().gamma_over_delta_per_h_over_d
+        if boulder_map == "calibrated"
+        else 1 / s
+    )
+    assert records[0].attrs["gamma"] / records[0].attrs["delta"] == pytest.approx(per_h * h)
 
 
 class _FlatTerrain(TerrainSpec):

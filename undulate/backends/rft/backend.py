@@ -12,7 +12,7 @@ from pydantic import Field
 
 from undulate.backends.base import Backend, BackendError, finish_trajectory
 from undulate.backends.rft import integrate
-from undulate.backends.rft.mapping import landscape_for
+from undulate.backends.rft.mapping import BoulderMap, boulder_calibration, landscape_for
 from undulate.backends.rft.model import (
     Landscape,
     Undulator,
@@ -27,9 +27,12 @@ from undulate.backends.rft.model import (
     velocity_quadrature,
 )
 from undulate.scenario.configuration import Configuration, TrialSpec
+from undulate.scenario.loading import ScenarioError
+from undulate.scenario.schema import Scenario
 from undulate.sim.start import trial_start
 from undulate.spec import StrictModel
 from undulate.termination.rules import TrappedRule
+from undulate.terrain.aubry_andre import AubryAndreTerrain
 from undulate.trajectory import Outcome, Trajectory
 
 
@@ -64,8 +67,14 @@ class RFTOptions(StrictModel):
         16.5,
         ge=0,
         description="aubry_andre terrains only: drag contrast kappa per exposed boulder height in "
-        "units of d, Delta = kappa s/d and Gamma = kappa h/d [-]; 16.5 gives the paper's base "
-        "row (s = 0.2 d) the rft scenarios' Delta = 3.3",
+        "units of d, Delta = kappa s/d (and Gamma = kappa h/d under boulder_map height_ratio) "
+        "[-]; 16.5 gives the paper's base row (s = 0.2 d) the rft scenarios' Delta = 3.3",
+    )
+    boulder_map: BoulderMap = Field(
+        "calibrated",
+        description="aubry_andre terrains only: how the perturbing height h becomes Gamma; "
+        "calibrated: Gamma/Delta = k h/d with k fitted to Drake's P(termination) = 1/2 "
+        "(undulate/backends/rft/boulder_map.json); height_ratio: Gamma/Delta = h/s",
     )
     localization: TrappedRule = Field(
         default_factory=TrappedRule,
@@ -103,6 +112,16 @@ class RFTBackend(Backend[RFTOptions]):
     #: between samples, xi is then within (2 pi / 200)^2 / 8 = 1.2e-4 of each amplitude.
     XI_SAMPLES_PER_WAVELENGTH: ClassVar[int] = 200
 
+    @classmethod
+    def check_scenario(cls, scenario: Scenario) -> None:
+        """Refuse a boulder scenario on the calibrated map when its calibration is unreadable."""
+        options = cls.options_from(scenario.backends.get(cls.name), scenario.name)
+        if isinstance(scenario.terrain, AubryAndreTerrain) and options.boulder_map == "calibrated":
+            try:
+                boulder_calibration()
+            except BackendError as error:
+                raise ScenarioError(f"backends.rft.boulder_map: {error}") from None
+
     def configuration_data(self, config: Configuration) -> dict[str, Any]:
         """The landscape xi(x) the viewers draw (`undulate.viz.overlays`), sampled as plain data.
 
@@ -124,7 +143,7 @@ class RFTBackend(Backend[RFTOptions]):
         opts = self.options
         wavelength = config.wavelength_m
         landscape, delta, gamma, spacing = landscape_for(
-            config.scenario.terrain, wavelength, opts.boulder_drag_per_d
+            config.scenario.terrain, wavelength, opts.boulder_drag_per_d, opts.boulder_map
         )
         if opts.amplitude_over_wavelength is not None:
             amplitude = opts.amplitude_over_wavelength * wavelength
