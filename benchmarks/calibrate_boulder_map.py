@@ -33,6 +33,7 @@ and resolution terms in relative quadrature.
 
 Writes undulate/backends/rft/boulder_map.json (or --out): k, its SE, each run's identity (path,
 backend, scenario key and sha256, seed, git commit, command), the points with n, and each fit.
+``--coverage`` prints how often the stated SE covers a known crossing on synthetic sweeps.
 ``--partial`` counts outcomes from the runs' manifests (`RunResults.outcomes`) instead of the
 per_config tables, for sweeps still running. Bad input: one line naming it, exit 2, nothing
 written.
@@ -398,6 +399,34 @@ def fit(
     return result
 
 
+def coverage(sweeps: int = 150, seed: int = 1) -> str:
+    """How often the stated SE covers a known crossing, on synthetic logistic sweeps.
+
+    Points 0.3 to 0.8 in 0.05 steps, the crossing uniform in [0.45, 0.65], 200 bootstrap
+    replicates per sweep; one line per (width, n).
+    """
+    rng = np.random.default_rng(seed)
+    x = np.round(np.arange(0.3, 0.801, 0.05), 10)
+    lines = ["synthetic logistic sweeps: fraction whose crossing lies within 1 and 2 SE"]
+    for width, n in ((0.06, 100), (0.03, 100), (0.02, 100), (0.02, 16), (0.01, 100), (0.005, 100)):
+        z = []
+        for _ in range(sweeps):
+            centre = rng.uniform(0.45, 0.65)
+            n_trials = np.full(x.size, n)
+            counts = rng.binomial(n_trials, 1.0 / (1.0 + np.exp(-(x - centre) / width)))
+            try:
+                found = crossing(TerminationCurve(x, n_trials, counts), 200, rng)
+            except CalibrationError:
+                continue
+            z.append(abs(found.x - centre) / found.se if found.se > 0 else math.inf)
+        within = np.array(z)
+        lines.append(
+            f"  width {width:5.3f}, n = {n:3d}: {within.size} sweeps, within 1 SE "
+            f"{np.mean(within < 1):.2f}, within 2 SE {np.mean(within < 2):.2f}"
+        )
+    return "\n".join(lines)
+
+
 def write_atomically(path: Path, data: dict[str, Any]) -> None:
     """Write JSON next to `path`, then rename it over `path`."""
     text = json.dumps(data, indent=1, sort_keys=False) + "\n"
@@ -504,8 +533,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     doc = __doc__ or ""
     parser = argparse.ArgumentParser(description=doc.strip().splitlines()[0])
     runs = "run directories (points of equal value are pooled)"
-    parser.add_argument("--drake", type=Path, nargs="+", required=True, help=f"Drake {runs}")
-    parser.add_argument("--rft", type=Path, nargs="+", required=True, help=f"RFT {runs}")
+    parser.add_argument("--drake", type=Path, nargs="+", help=f"Drake {runs}")
+    parser.add_argument("--rft", type=Path, nargs="+", help=f"RFT {runs}")
     parser.add_argument("--mujoco", type=Path, nargs="+", help=f"MuJoCo {runs} (the check)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"default {DEFAULT_OUT}")
     parser.add_argument("--bootstrap", type=int, default=DEFAULT_BOOTSTRAP, help="replicates")
@@ -513,7 +542,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--partial", action="store_true", help="count from the manifests")
     parser.add_argument("--note", default="", help="a note stored with the fit")
     parser.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
+    parser.add_argument(
+        "--coverage", action="store_true", help="check the SE on synthetic sweeps, read no runs"
+    )
     args = parser.parse_args(argv)
+    if not args.coverage and (not args.drake or not args.rft):
+        parser.error("--drake and --rft are required (or --coverage)")
     if args.bootstrap < 2:
         parser.error(f"--bootstrap must be at least 2, got {args.bootstrap}")
     return args
@@ -521,6 +555,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
+    if args.coverage:
+        print(coverage())
+        return 0
     try:
         if not args.out.parent.is_dir():
             raise CalibrationError(f"--out {args.out}: its folder does not exist")
