@@ -11,12 +11,16 @@ per-trial maxima, in wavelengths. The target: under 0.15 s, within 1e-6 lambda.
     .venv/bin/python benchmarks/bench_rft.py --engine numpy       # without the compiled kernel
     .venv/bin/python benchmarks/bench_rft.py --baseline           # plus a plain numpy RK4
     .venv/bin/python benchmarks/bench_rft.py --end-to-end         # the whole pipeline, one core
+    .venv/bin/python benchmarks/bench_rft.py --end-to-end --profile   # and where its time goes
 
 --end-to-end times `undulate run scenarios/rft_golden.yaml --backend rft --workers 1` (through
-`undulate.api.run`, into a temporary directory) against the integration alone, and then each
-stage of the pipeline in this process, on the same trials: integration, recording (the backend's
-`run_trials`: integration, channels, termination), encoding the HDF5 shards, decoding them,
-and the metrics tables (`build_tables`). The target: end to end within 10 s on one core.
+`undulate.api.run`, into a temporary directory) against the integration alone, wall time and
+CPU time (this process and its worker), and then each stage of the pipeline in this process, on
+the same trials: integration, recording (the backend's `run_trials`: integration, the channels
+the scenario asks for, termination), encoding the HDF5 shards as the worker does (compressed
+only when `compression_pays`), reading them back, and the metrics tables (`build_tables`), each
+as CPU ms per trial and as a multiple of the integration. The target: end to end within 10 s on
+one core. --profile adds cProfile's top functions of the stages after integration.
 
 The machine may be shared: medians of --repeats runs, and CPU time beside wall time.
 """
@@ -24,8 +28,11 @@ The machine may be shared: medians of --repeats runs, and CPU time beside wall t
 from __future__ import annotations
 
 import argparse
+import cProfile
 import functools
 import math
+import pstats
+import resource
 import statistics
 import time
 from pathlib import Path
@@ -45,14 +52,20 @@ def starts(config, n_trials):
     return np.array([ic.com_x_m for ic in ics]), -np.array([ic.phase_rad for ic in ics])
 
 
+def _cpu_s():
+    """CPU time of this process and of its finished child processes (the run's worker) [s]."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 def timed(function, repeats):
-    """(median wall s, median CPU s, last result)."""
+    """(median wall s, median CPU s of this process and its workers, last result)."""
     walls, cpus, result = [], [], None
     for _ in range(repeats):
-        wall, cpu = time.perf_counter(), time.process_time()
+        wall, cpu = time.perf_counter(), _cpu_s()
         result = function()
         walls.append(time.perf_counter() - wall)
-        cpus.append(time.process_time() - cpu)
+        cpus.append(_cpu_s() - cpu)
     return statistics.median(walls), statistics.median(cpus), result
 
 
@@ -72,13 +85,13 @@ def rk4_baseline(model, x0, phase, step, n_steps):
     return np.array(out)
 
 
-def end_to_end(n_trials: int, repeats: int) -> None:
-    """Print the pipeline's wall time against the integration's, then each stage's."""
+def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
+    """Print the pipeline's wall and CPU time against the integration's, then each stage's."""
     import tempfile
 
     from undulate import api
     from undulate.metrics import build_tables
-    from undulate.store.format import encode_trajectories, read_trajectories
+    from undulate.store.format import compression_pays, encode_trajectories, read_trajectories
 
     scenario = load_scenario(SCENARIO, [f"trials.count={n_trials}"])
     configs = configurations(scenario)
@@ -99,21 +112,27 @@ def end_to_end(n_trials: int, repeats: int) -> None:
         return [specs[i : i + shard] for i in range(0, len(specs), shard)]
 
     records = {}
+    recording_s = {}
 
     def recording() -> None:
         for config in configs:
             backend = RFTBackend.for_configuration(config)
-            records[config.index] = [
-                t for part in shards(config) for t in backend.run_trials(config, part)
-            ]
+            records[config.index] = []
+            for part in shards(config):
+                start = time.process_time()
+                records[config.index].extend(backend.run_trials(config, part))
+                recording_s[(config.index, part[0].trial_index)] = time.process_time() - start
 
     encoded = {}
 
     def encoding() -> None:
         for index, trials in records.items():
-            encoded[index] = [
-                encode_trajectories(trials[i : i + shard]) for i in range(0, len(trials), shard)
-            ]
+            encoded[index] = []
+            for i in range(0, len(trials), shard):
+                part = trials[i : i + shard]
+                compute_s = recording_s[(index, part[0].attrs["trial_index"])]
+                compress = compression_pays(part, compute_s)
+                encoded[index].append(encode_trajectories(part, compress=compress))
 
     scratch = Path(tempfile.mkdtemp(prefix="bench_rft_"))
 
@@ -133,26 +152,38 @@ def end_to_end(n_trials: int, repeats: int) -> None:
     print(f"end to end: rft_golden, {len(configs)} points x {n_trials} trials = {total} trials")
     wall_e2e, cpu_e2e, _ = timed(pipeline, repeats)
     wall_int, cpu_int, _ = timed(integration, repeats)
+    print(f"  channels recorded: {', '.join(scenario.recording.channels)}")
     print(
-        f"  undulate run --workers 1: {wall_e2e:7.2f} s wall ({cpu_e2e:.2f} s CPU in this "
-        f"process; the worker's is not counted)"
+        f"  undulate run --workers 1: {wall_e2e:7.2f} s wall, {cpu_e2e:.2f} s CPU (this process "
+        f"and its worker), median of {repeats}"
     )
     print(f"  integration alone:        {wall_int:7.2f} s wall, {cpu_int:.2f} s CPU")
-    print(f"  end to end / integration: {wall_e2e / wall_int:7.1f}")
-    print("  stages, in this process (wall s; CPU s, which a busy machine does not inflate):")
-    for name, stage in (
+    print(
+        f"  end to end / integration: {wall_e2e / wall_int:7.1f} wall, {cpu_e2e / cpu_int:.1f} CPU"
+    )
+    print("  stages, in this process (wall s; CPU s, which a busy machine inflates less):")
+    stages = (
         ("integration", integration),
         ("recording (run_trials)", recording),
         ("encoding the shards", encoding),
         ("reading the shards", decoding),
         ("metrics (build_tables)", tables),
-    ):
+    )
+    for name, stage in stages:
         wall, cpu, _ = timed(stage, 1)
         print(
             f"    {name:<24} {wall:7.2f} s wall {cpu:7.2f} s CPU "
             f"{1e3 * cpu / total:7.3f} ms/trial CPU {cpu / cpu_int:6.1f} x integration",
             flush=True,
         )
+    if profile:
+        profiler = cProfile.Profile()
+        profiler.enable()
+        for _, stage in stages[1:]:
+            stage()
+        profiler.disable()
+        print("  cProfile of the stages after integration (top 25 by own time):")
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
     scratch.rmdir()
 
 
@@ -169,9 +200,12 @@ def main() -> None:
     parser.add_argument(
         "--end-to-end", action="store_true", help="time the whole pipeline against the integration"
     )
+    parser.add_argument(
+        "--profile", action="store_true", help="with --end-to-end: cProfile the stages"
+    )
     args = parser.parse_args()
     if args.end_to_end:
-        end_to_end(args.trials, args.repeats)
+        end_to_end(args.trials, args.repeats, args.profile)
         return
 
     scenario = load_scenario(

@@ -1,32 +1,41 @@
 """The project's own HDF5 trajectory format: one file holds any number of `Trajectory` records.
 
 It sits beside `undulate.trajectory`, below the store and the log readers, which both use it.
-Layout (docs/data-format.md), readable from Python (h5py), MATLAB (``h5read``/``h5readatt``)
-and Julia (HDF5.jl)::
+Layout, format version 2 (docs/data-format.md), readable from Python (h5py), MATLAB
+(``h5read``) and Julia (HDF5.jl): each channel is ONE dataset holding every trajectory's samples
+one after the other, and an index of one entry per trajectory says where each one's rows are::
 
-    /                         attrs: format = "undulate-trajectories", format_version = 1,
-                                     created_by, n_trajectories, group_names, metadata_json
+    /                         attrs: format = "undulate-trajectories", format_version = 2,
+                                     created_by, n_trajectories, index_by, metadata_json
                                      (+ its scalars)
-    /trajectories/000002/     one group per trajectory, named by its trial index (6 digits)
-                              when every trajectory has a distinct attrs["trial_index"]
-                              (group_names = "trial_index"), else by position in the file
-                              (group_names = "position")
-                              attrs: outcome, reason, wavelength_m, period_s, n_samples,
-                                     channels, attrs_json (+ its scalars: trial_index, seed, ...)
-        time_s                (T,) float64, units "s"
-        com_m                 (T, 3) float32, units "m"
-        body_points_m         (T, P, 3) float32, units "m"
-        joint_angles_rad      (T, N) float32, units "rad"
-        commanded_angles_rad  (T, N) float32, units "rad"
-        joint_torques_Nm      (T, N) float32, units "N*m"
+    /trajectories/            the index, (n,) each, in stored order:
+        trial_index           int64   the trial index (index_by = "trial_index") when every
+                                      trajectory has a distinct attrs["trial_index"], else the
+                                      position in the file (index_by = "position")
+        sample_start          int64   first row of the trajectory in every channel dataset
+        n_samples             int64   its number of rows
+        outcome, reason, channels, attrs_json      UTF-8 strings
+        wavelength_m, period_s                     float64
+                              the channels, rows sample_start : sample_start + n_samples:
+        time_s                (sum T,) float64, units "s"
+        com_m                 (sum T, 3) float32, units "m"
+        body_points_m         (sum T, P, 3) float32, units "m"
+        joint_angles_rad      (sum T, N) float32, units "rad"
+        commanded_angles_rad  (sum T, N) float32, units "rad"
+        joint_torques_Nm      (sum T, N) float32, units "N*m"
 
-A channel the record lacks is absent (not an empty dataset). Time stays float64 because sample
-times are compared exactly (strictly increasing, termination at a sample); the other channels
-are float32: their relative resolution of 6e-8 is 0.15 µm over the 2.44 m channel and 4e-7 rad
-at pi, far below any simulator's accuracy. A channel holding a finite value beyond float32's
-range (3.4e38) is stored as float64 instead, so that no value becomes inf. Arrays are chunked
-along time, byte-shuffled, gzip-compressed and checksummed (fletcher32); reading gives float64
-arrays again.
+A channel no trajectory has is absent; the rows of a trajectory that lacks a channel others have
+are NaN, and its `channels` entry leaves it out (reading gives None). Writing every channel once
+per file, not once per trajectory, is what keeps the store's cost below a fast engine's
+(issue 13): HDF5's cost is per dataset, not per byte. Time stays float64 because sample times
+are compared exactly (strictly increasing, termination at a sample); the other channels are
+float32: their relative resolution of 6e-8 is 0.15 µm over the 2.44 m channel and 4e-7 rad at
+pi, far below any simulator's accuracy. A channel holding a finite value beyond float32's range
+(3.4e38) is stored as float64 instead, so that no value becomes inf. Arrays are chunked along
+time, byte-shuffled, gzip-compressed and checksummed (fletcher32); reading gives float64 arrays.
+
+Files of format version 1 (one group per trajectory, ``/trajectories/000017/com_m``) are still
+read; nothing writes them any more.
 """
 
 from __future__ import annotations
@@ -43,7 +52,9 @@ import numpy as np
 from undulate.trajectory import CHANNELS, Outcome, Trajectory
 
 FORMAT_NAME = "undulate-trajectories"
-FORMAT_VERSION = 1
+#: The version this code writes; `READABLE_VERSIONS` are those it reads.
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 GROUP = "trajectories"
 
 #: channel -> (units, axes description, stored dtype)
@@ -56,10 +67,24 @@ CHANNEL_INFO: dict[str, tuple[str, str, type[np.floating[Any]]]] = {
     "joint_torques_Nm": ("N*m", "(T, N) torques the actuators applied, joint 1 first", np.float32),
 }
 
-# Group attributes the format owns; a trajectory's own attrs of these names stay in attrs_json.
+#: The index datasets of a version-2 file: name -> what one entry says.
+INDEX_INFO: dict[str, str] = {
+    "trial_index": "the trial index, or the position in the file (root attribute index_by)",
+    "sample_start": "first row of the trajectory in every channel dataset",
+    "n_samples": "rows of the trajectory in every channel dataset",
+    "outcome": "exited | terminated | time_limit | failed",
+    "reason": "the termination rule's name or the failure message",
+    "channels": "the channels the trajectory has, comma-separated",
+    "attrs_json": "the trajectory's attrs as JSON",
+    "wavelength_m": "the gait's body wavelength [m]",
+    "period_s": "the gait period [s]",
+}
+
+# Group attributes the version-1 format owns; a trajectory's own attrs of these names stay in
+# attrs_json.
 _RESERVED = {"outcome", "reason", "wavelength_m", "period_s", "n_samples", "channels", "attrs_json"}
 _CHUNK_SAMPLES = 2048
-_COMPRESS_FROM = 64  # smaller arrays are stored contiguous: filters cost more than they save
+_FILTER_FROM = 64  # smaller arrays are stored contiguous: filters cost more than they save
 
 
 class TrajectoryFileError(ValueError):
@@ -110,80 +135,114 @@ def _chunks(shape: tuple[int, ...]) -> tuple[int, ...]:
     return (min(shape[0], _CHUNK_SAMPLES), *shape[1:])
 
 
-_FLOAT32_MAX = float(np.finfo(np.float32).max)
+def _stored_as(array: np.ndarray[Any, Any], dtype: type[np.floating[Any]]) -> np.ndarray[Any, Any]:
+    """`array` as `dtype`, or as float64 if a finite value of it would become inf in float32."""
+    stored = np.ascontiguousarray(array, dtype=dtype)
+    if dtype is np.float32 and np.isinf(stored).any():
+        if np.count_nonzero(np.isinf(stored)) != np.count_nonzero(np.isinf(array)):
+            return np.ascontiguousarray(array, dtype=np.float64)
+    return stored
 
 
-def _fits_float32(array: np.ndarray[Any, Any]) -> bool:
-    """Whether every finite value of `array` stays finite as float32."""
-    finite = array[np.isfinite(array)]
-    return finite.size == 0 or float(np.abs(finite).max()) <= _FLOAT32_MAX
-
-
-def group_names(trajectories: Sequence[Trajectory]) -> tuple[str, list[str]]:
-    """The naming rule and each trajectory's group name: its trial index, else its position."""
+def index_numbering(trajectories: Sequence[Trajectory]) -> tuple[str, list[int]]:
+    """The numbering rule and each trajectory's number: its trial index, else its position."""
     indices = [t.attrs.get("trial_index") for t in trajectories if isinstance(t, Trajectory)]
     if (
         len(indices) == len(trajectories)
-        and all(isinstance(i, int | np.integer) and 0 <= i < 10**6 for i in indices)
+        and all(isinstance(i, int | np.integer) and 0 <= i < 2**63 for i in indices)
         and len({int(i) for i in indices}) == len(indices)  # type: ignore[arg-type]
     ):
-        return "trial_index", [f"{int(i):06d}" for i in indices]  # type: ignore[arg-type]
-    return "position", [f"{position:06d}" for position in range(len(trajectories))]
+        return "trial_index", [int(i) for i in indices]  # type: ignore[arg-type]
+    return "position", list(range(len(trajectories)))
 
 
-def _write_channel(group: Any, name: str, values: Any) -> None:
+def _write_channel(group: Any, name: str, values: Any, compress: bool) -> None:
     units, axes, dtype = CHANNEL_INFO[name]
-    array = np.ascontiguousarray(values, dtype=np.float64)
-    if dtype is np.float32 and not _fits_float32(array):
-        dtype = np.float64
-    array = array.astype(dtype, copy=False)
+    with np.errstate(over="ignore"):
+        array = _stored_as(np.asarray(values, dtype=np.float64), dtype)
     options: dict[str, Any] = {}
-    if array.size >= _COMPRESS_FROM and array.shape[0] > 0:
-        options = {
-            "chunks": _chunks(array.shape),
-            "compression": "gzip",
-            "compression_opts": 1,  # level 4 saves 2 % of the bytes for 15 % more time
-            "shuffle": True,
-            "fletcher32": True,
-        }
+    if array.size >= _FILTER_FROM and array.shape[0] > 0:
+        options = {"chunks": _chunks(array.shape), "fletcher32": True}
+        if compress:
+            # level 4 saves 2 % of the bytes for 15 % more time
+            options.update(compression="gzip", compression_opts=1, shuffle=True)
     dataset = group.create_dataset(name, data=array, **options)
     dataset.attrs["units"] = units
     dataset.attrs["axes"] = axes
 
 
+def _concatenated(name: str, trajectories: Sequence[Trajectory], n_rows: int) -> Any | None:
+    """One channel of every trajectory, rows one after the other (NaN rows where it is absent)."""
+    present = [getattr(t, name) for t in trajectories if getattr(t, name) is not None]
+    if not present:
+        return None
+    trailing = present[0].shape[1:]
+    for trajectory in trajectories:
+        value = getattr(trajectory, name)
+        if value is not None and value.shape[1:] != trailing:
+            raise TrajectoryFileError(
+                f"{name} has shape (T, {', '.join(map(str, value.shape[1:]))}) in one trajectory "
+                f"and (T, {', '.join(map(str, trailing))}) in another: a file holds trajectories "
+                "of one robot"
+            )
+    if len(present) == len(trajectories):
+        return np.concatenate(present, axis=0) if len(present) > 1 else present[0]
+    out = np.full((n_rows, *trailing), np.nan)
+    row = 0
+    for trajectory in trajectories:
+        value = getattr(trajectory, name)
+        if value is not None:
+            out[row : row + trajectory.n_samples] = value
+        row += trajectory.n_samples
+    return out
+
+
 def _write_file(
-    handle: Any, trajectories: Sequence[Trajectory], metadata: Mapping[str, Any]
+    handle: Any, trajectories: Sequence[Trajectory], metadata: Mapping[str, Any], compress: bool
 ) -> None:
     import h5py
 
     for position, trajectory in enumerate(trajectories):
         if not isinstance(trajectory, Trajectory):
             raise TypeError(f"item {position} is a {type(trajectory).__name__}, not a Trajectory")
-    naming, names = group_names(trajectories)
+    numbering, numbers = index_numbering(trajectories)
+    n_samples = np.array([t.n_samples for t in trajectories], dtype=np.int64)
+    starts = np.concatenate(([0], np.cumsum(n_samples)[:-1])).astype(np.int64)
+    n_rows = int(n_samples.sum())
+    channels = {name: _concatenated(name, trajectories, n_rows) for name in ("time_s", *CHANNELS)}
+    text = h5py.string_dtype()
+    index: dict[str, Any] = {
+        "trial_index": np.array(numbers, dtype=np.int64),
+        "sample_start": starts[: len(trajectories)],
+        "n_samples": n_samples,
+        "outcome": np.array([str(t.outcome.value) for t in trajectories], dtype=object),
+        "reason": np.array([str(t.reason) for t in trajectories], dtype=object),
+        "channels": np.array([",".join(t.channels) for t in trajectories], dtype=object),
+        "attrs_json": np.array([to_json(t.attrs) for t in trajectories], dtype=object),
+        "wavelength_m": np.array([float(t.wavelength_m) for t in trajectories]),
+        "period_s": np.array([float(t.period_s) for t in trajectories]),
+    }
     with h5py.File(handle, "w") as h5:
         h5.attrs["format"] = FORMAT_NAME
         h5.attrs["format_version"] = FORMAT_VERSION
         h5.attrs["created_by"] = f"undulate {_version()}"
         h5.attrs["n_trajectories"] = len(trajectories)
-        h5.attrs["group_names"] = naming
+        h5.attrs["index_by"] = numbering
         h5.attrs["metadata_json"] = to_json(dict(metadata))
         _write_scalars(
-            h5.attrs, metadata, skip={"format", "format_version", "created_by", "group_names"}
+            h5.attrs, metadata, skip={"format", "format_version", "created_by", "index_by"}
         )
         root = h5.create_group(GROUP)
-        for name, trajectory in zip(names, trajectories, strict=True):
-            group = root.create_group(name)
-            group.attrs["outcome"] = str(trajectory.outcome.value)
-            group.attrs["reason"] = str(trajectory.reason)
-            group.attrs["wavelength_m"] = float(trajectory.wavelength_m)
-            group.attrs["period_s"] = float(trajectory.period_s)
-            group.attrs["n_samples"] = trajectory.n_samples
-            group.attrs["channels"] = ",".join(trajectory.channels)
-            group.attrs["attrs_json"] = to_json(trajectory.attrs)
-            _write_scalars(group.attrs, trajectory.attrs, skip=_RESERVED)
-            _write_channel(group, "time_s", trajectory.time_s)
-            for name in trajectory.channels:
-                _write_channel(group, name, getattr(trajectory, name))
+        for name, values in index.items():
+            dataset = root.create_dataset(
+                name, data=values, dtype=text if values.dtype == object else values.dtype
+            )
+            dataset.attrs["description"] = INDEX_INFO[name]
+        time_s = channels["time_s"]
+        _write_channel(root, "time_s", np.zeros(0) if time_s is None else time_s, compress)
+        for name in CHANNELS:
+            if channels[name] is not None:
+                _write_channel(root, name, channels[name], compress)
 
 
 def _version() -> str:
@@ -196,30 +255,127 @@ def _version() -> str:
 
 
 def encode_trajectories(
-    trajectories: Sequence[Trajectory], metadata: Mapping[str, Any] | None = None
+    trajectories: Sequence[Trajectory],
+    metadata: Mapping[str, Any] | None = None,
+    *,
+    compress: bool = True,
 ) -> bytes:
     """The bytes of a trajectory file holding `trajectories` (workers encode, the store writes).
 
     `metadata` goes to the root: JSON in ``metadata_json``, and each scalar as its own attribute.
+    Every trajectory's channel must have the same shape beyond time (one robot per file).
+    `compress` gzips the channels (about half the bytes, for about 45 ms of CPU per MB stored:
+    `compression_pays` says when that is worth it); every dataset is checksummed either way.
     """
     buffer = io.BytesIO()
-    _write_file(buffer, trajectories, metadata or {})
+    _write_file(buffer, trajectories, metadata or {}, compress)
     return buffer.getvalue()
 
 
-def _check_format(h5: Any, path: Path) -> None:
+#: CPU time gzip level 1 with byte shuffling takes per MB of float32 channel data [s]
+#: (measured on the project's 2-core machine: 378 ms for 8.2 MB of RFT channels).
+GZIP_S_PER_MB = 0.046
+#: Compress a shard when gzip costs at most this fraction of the time its trials took to compute.
+COMPRESSION_BUDGET = 0.1
+
+
+def stored_megabytes(trajectories: Sequence[Trajectory]) -> float:
+    """The channel data a file of `trajectories` holds before compression [MB]."""
+    n_values = sum(getattr(t, name).size for t in trajectories for name in t.channels) + sum(
+        t.n_samples for t in trajectories
+    )
+    return 4e-6 * n_values
+
+
+def compression_pays(trajectories: Sequence[Trajectory], compute_s: float) -> bool:
+    """Whether gzip costs at most `COMPRESSION_BUDGET` of the trials' compute time `compute_s`.
+
+    Drake's and MuJoCo's trials take far longer than compressing what they record, so their
+    shards are compressed; RFT integrates a trial in 0.1 ms and would spend 40x that in gzip, so
+    its shards are stored uncompressed (still checksummed): the pipeline keeps up with the engine
+    (issue 13).
+    """
+    return GZIP_S_PER_MB * stored_megabytes(trajectories) <= COMPRESSION_BUDGET * compute_s
+
+
+def _check_format(h5: Any, path: Path) -> int:
+    """The file's format version, or `TrajectoryFileError` for a foreign or unknown file."""
     if h5.attrs.get("format") != FORMAT_NAME:
         raise TrajectoryFileError(
             f"{path}: not an undulate trajectory file (no format={FORMAT_NAME!r})"
         )
     version = int(h5.attrs.get("format_version", -1))
-    if version != FORMAT_VERSION:
+    if version not in READABLE_VERSIONS:
         raise TrajectoryFileError(
-            f"{path}: trajectory format version {version}; this undulate reads {FORMAT_VERSION}"
+            f"{path}: trajectory format version {version}; this undulate reads versions "
+            f"{', '.join(map(str, READABLE_VERSIONS))}"
+        )
+    return version
+
+
+def _strings(dataset: Any) -> list[str]:
+    return [str(s) for s in dataset.asstr()[()]]
+
+
+class _Index:
+    """The index of a version-2 file, read once: one entry per trajectory, in stored order."""
+
+    def __init__(self, root: Any) -> None:
+        self.sample_start = np.asarray(root["sample_start"][()], dtype=np.int64)
+        self.n_samples = np.asarray(root["n_samples"][()], dtype=np.int64)
+        self.outcome = _strings(root["outcome"])
+        self.reason = _strings(root["reason"])
+        self.channels = _strings(root["channels"])
+        self.attrs_json = _strings(root["attrs_json"])
+        self.wavelength_m = np.asarray(root["wavelength_m"][()], dtype=float)
+        self.period_s = np.asarray(root["period_s"][()], dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.outcome)
+
+    def info(self, k: int) -> dict[str, Any]:
+        return {
+            "outcome": self.outcome[k],
+            "reason": self.reason[k],
+            "n_samples": int(self.n_samples[k]),
+            "attrs": json.loads(self.attrs_json[k]),
+        }
+
+
+def _iter_version2(root: Any, wanted: set[int] | None) -> Iterator[Trajectory]:
+    index = _Index(root)
+    chosen = list(range(len(index)))
+    if wanted is not None:
+        chosen = [k for k in chosen if json.loads(index.attrs_json[k]).get("trial_index") in wanted]
+    if not chosen:
+        return
+    stored = [name for name in ("time_s", *CHANNELS) if name in root]
+    whole = wanted is None or len(chosen) > len(index) // 4
+    # Reading a whole dataset at once is what makes reading cheap; a few trials read their rows.
+    arrays = {name: np.asarray(root[name][()], dtype=np.float64) for name in stored if whole}
+    for k in chosen:
+        rows = slice(int(index.sample_start[k]), int(index.sample_start[k] + index.n_samples[k]))
+        has = set(filter(None, index.channels[k].split(",")))
+
+        def channel(name: str, rows: slice = rows) -> np.ndarray[Any, Any]:
+            if whole:
+                return arrays[name][rows]
+            return np.asarray(root[name][rows], dtype=np.float64)
+
+        info = index.info(k)
+        yield Trajectory(
+            time_s=channel("time_s"),
+            outcome=Outcome(info["outcome"]),
+            reason=info["reason"],
+            wavelength_m=float(index.wavelength_m[k]),
+            period_s=float(index.period_s[k]),
+            attrs=info["attrs"],
+            **{name: channel(name) for name in CHANNELS if name in has and name in root},
         )
 
 
 def _group_info(group: Any) -> dict[str, Any]:
+    """A version-1 group's outcome, reason, n_samples and attrs."""
     attrs = json.loads(group.attrs["attrs_json"])
     return {
         "outcome": str(group.attrs["outcome"]),
@@ -230,6 +386,7 @@ def _group_info(group: Any) -> dict[str, Any]:
 
 
 def _read_group(group: Any) -> Trajectory:
+    """A version-1 group (one trajectory, a dataset per channel)."""
     info = _group_info(group)
     channels = {
         name: np.asarray(group[name][()], dtype=np.float64) for name in CHANNELS if name in group
@@ -245,6 +402,16 @@ def _read_group(group: Any) -> Trajectory:
     )
 
 
+def _iter_version1(root: Any, wanted: set[int] | None) -> Iterator[Trajectory]:
+    for name in sorted(root):
+        group = root[name]
+        if wanted is not None:
+            index = json.loads(group.attrs["attrs_json"]).get("trial_index")
+            if index not in wanted:
+                continue
+        yield _read_group(group)
+
+
 def iter_trajectories(
     path: str | Path, trial_indices: Iterable[int] | None = None
 ) -> Iterator[Trajectory]:
@@ -254,15 +421,9 @@ def iter_trajectories(
     path = Path(path)
     wanted = None if trial_indices is None else {int(i) for i in trial_indices}
     with h5py.File(path, "r") as h5:
-        _check_format(h5, path)
-        root = h5[GROUP]
-        for name in sorted(root):
-            group = root[name]
-            if wanted is not None:
-                index = json.loads(group.attrs["attrs_json"]).get("trial_index")
-                if index not in wanted:
-                    continue
-            yield _read_group(group)
+        version = _check_format(h5, path)
+        read = _iter_version2 if version == 2 else _iter_version1
+        yield from read(h5[GROUP], wanted)
 
 
 def read_trajectories(path: str | Path) -> list[Trajectory]:
@@ -276,9 +437,12 @@ def read_index(path: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 
     path = Path(path)
     with h5py.File(path, "r") as h5:
-        _check_format(h5, path)
+        version = _check_format(h5, path)
         metadata = json.loads(h5.attrs["metadata_json"])
         root = h5[GROUP]
+        if version == 2:
+            index = _Index(root)
+            return metadata, [index.info(k) for k in range(len(index))]
         return metadata, [_group_info(root[name]) for name in sorted(root)]
 
 

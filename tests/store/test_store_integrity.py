@@ -1,4 +1,4 @@
-"""Store details that keep data honest: group names, float range, provenance, refused --out."""
+"""Store details that keep data honest: the trial index, float range, provenance, refused --out."""
 
 from __future__ import annotations
 
@@ -36,28 +36,38 @@ def _trajectory(trial_index: int, x0_m: float = 0.0) -> Trajectory:
     )
 
 
-def test_groups_are_named_by_trial_index(tmp_path):
-    path = write_trajectories(tmp_path / "t.h5", [_trajectory(2), _trajectory(3)])
+def test_the_index_numbers_trajectories_by_trial_index(tmp_path):
+    path = write_trajectories(tmp_path / "t.h5", [_trajectory(3), _trajectory(2)])
     with h5py.File(path) as h5:
-        assert sorted(h5["trajectories"]) == ["000002", "000003"]
-        assert h5.attrs["group_names"] == "trial_index"
-        assert h5["trajectories/000003"].attrs["trial_index"] == 3
+        assert h5.attrs["index_by"] == "trial_index"
+        assert list(h5["trajectories/trial_index"][()]) == [3, 2]
+        # trial 2's rows in every channel: sample_start : sample_start + n_samples
+        k = list(h5["trajectories/trial_index"][()]).index(2)
+        start, n = h5["trajectories/sample_start"][k], h5["trajectories/n_samples"][k]
+        assert (start, n) == (5, 5)
+        assert h5["trajectories/com_m"].shape == (10, 3)
+        np.testing.assert_array_equal(
+            h5["trajectories/time_s"][start : start + n], np.arange(5) * 0.1
+        )
 
 
-def test_groups_without_distinct_trial_indices_are_named_by_position(tmp_path):
+def test_trajectories_without_distinct_trial_indices_are_numbered_by_position(tmp_path):
     path = write_trajectories(tmp_path / "t.h5", [_trajectory(5), _trajectory(5)])
     with h5py.File(path) as h5:
-        assert sorted(h5["trajectories"]) == ["000000", "000001"]
-        assert h5.attrs["group_names"] == "position"
+        assert list(h5["trajectories/trial_index"][()]) == [0, 1]
+        assert h5.attrs["index_by"] == "position"
 
 
 def test_a_value_beyond_float32_is_stored_as_float64_not_inf(tmp_path):
     path = write_trajectories(tmp_path / "t.h5", [_trajectory(0, x0_m=1e300), _trajectory(1)])
     big, small = read_trajectories(path)
     assert np.isfinite(big.com_m).all() and big.com_m[0, 0] == 1e300
+    np.testing.assert_array_equal(small.com_m[:, 0], np.arange(5) * 0.1)
     with h5py.File(path) as h5:
-        assert h5["trajectories/000000/com_m"].dtype == np.float64
-        assert h5["trajectories/000001/com_m"].dtype == np.float32
+        assert h5["trajectories/com_m"].dtype == np.float64
+    (alone,) = read_trajectories(write_trajectories(tmp_path / "u.h5", [_trajectory(1)]))
+    with h5py.File(tmp_path / "u.h5") as h5:
+        assert h5["trajectories/com_m"].dtype == np.float32
 
 
 SCENARIO = {"name": "store_integrity", "trials": {"count": 2}, "backends": {"toy": {}}}

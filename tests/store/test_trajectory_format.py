@@ -1,5 +1,7 @@
 """The HDF5 trajectory format: round trip, precision, layout seen by a plain HDF5 reader."""
 
+import json
+
 import h5py
 import numpy as np
 import pytest
@@ -77,11 +79,11 @@ def test_plain_hdf5_reader_sees_units_dtypes_compression_and_metadata(tmp_path):
     )
     with h5py.File(path, "r") as h5:
         assert h5.attrs["format"] == "undulate-trajectories"
-        assert h5.attrs["format_version"] == 1
+        assert h5.attrs["format_version"] == 2
         assert h5.attrs["run_seed"] == 7  # scalars as attributes, for MATLAB and Julia
-        group = h5["trajectories/000000"]
-        assert group.attrs["outcome"] == "exited"
-        assert group.attrs["seed"] == 2**64 - 7
+        group = h5["trajectories"]
+        assert list(group["outcome"].asstr()[()]) == ["exited"]
+        assert json.loads(group["attrs_json"].asstr()[0])["seed"] == 2**64 - 7
         assert group["time_s"].dtype == np.float64 and group["time_s"].attrs["units"] == "s"
         assert group["com_m"].dtype == np.float32 and group["com_m"].attrs["units"] == "m"
         assert group["joint_torques_Nm"].attrs["units"] == "N*m"

@@ -17,7 +17,7 @@ from typing import Any
 
 from undulate.backends.base import Backend
 from undulate.scenario import Configuration, TrialSpec
-from undulate.store.format import encode_trajectories, failed_trajectory
+from undulate.store.format import compression_pays, encode_trajectories, failed_trajectory
 from undulate.trajectory import Trajectory
 
 _REASON_CHARS = 300
@@ -208,7 +208,9 @@ def _result(
 ) -> ShardResult:
     metadata = task.metadata if metadata is None else metadata
     try:
-        payload = encode_trajectories(records, metadata)
+        payload = encode_trajectories(
+            records, metadata, compress=compression_pays(records, compute_s)
+        )
     except Exception as error:  # a record h5py cannot store: keep the trials, as failures
         reason = f"cannot store the trajectory: {one_line(error)}"
         records = [failed_record(task, trial, reason) for trial in task.trials]

@@ -128,14 +128,71 @@ def welch_density(
     scaling="density")` (a test checks it), written out to run on many segments at once.
     Returns (frequencies [Hz], PSD [x²/Hz]).
     """
-    frames = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step]
-    frames = frames - frames.mean(axis=1, keepdims=True)
-    power = (np.abs(np.fft.rfft(frames, axis=1)) ** 2).mean(axis=0)
+    freqs, psd = welch_densities(x[None, :], dt_s, nperseg, step)
+    return freqs, psd[0]
+
+
+def welch_densities(
+    x: FloatArray, dt_s: float, nperseg: int, step: int
+) -> tuple[FloatArray, FloatArray]:
+    """`welch_density` of many series at once: x (n, T) gives PSDs (n, K), each as for one."""
+    frames = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=-1)[:, ::step]
+    frames = frames - frames.mean(axis=-1, keepdims=True)
+    power = (np.abs(np.fft.rfft(frames, axis=-1)) ** 2).mean(axis=1)
     psd = power * (2.0 * dt_s / nperseg)
-    psd[0] /= 2.0
+    psd[:, 0] /= 2.0
     if nperseg % 2 == 0:
-        psd[-1] /= 2.0
+        psd[:, -1] /= 2.0
     return np.fft.rfftfreq(nperseg, dt_s), psd
+
+
+def band_powers(
+    time_s: FloatArray, torque_Nm: FloatArray, undulation_frequency_Hz: float
+) -> list[TorqueSpectrum | MetricUndefined]:
+    """`power_spectrum` of many torque series (n, T) [N·m] on one gap-free uniform time base.
+
+    Each series' spectrum, or the `MetricUndefined` it would raise; the same numbers as
+    `power_spectrum` of each row (a test checks it), with one transform for all of them.
+    """
+    torque = np.asarray(torque_Nm, dtype=float)
+    f0 = float(undulation_frequency_Hz)
+    if torque.shape[0] == 0:
+        return []
+    finite = np.isfinite(torque).all(axis=1)
+    if not finite.all() or not (math.isfinite(f0) and f0 > 0) or torque.shape[1] < 2:
+        return [_spectrum_or_reason(time_s, row, f0) for row in torque]
+    dt_s, _ = uniform_samples(time_s, time_s)
+    nperseg = int(round(SEGMENT_PERIODS / (f0 * dt_s)))
+    if BROAD_BAND_F0[1] * f0 > 0.5 / dt_s or torque.shape[1] < nperseg:
+        return [_spectrum_or_reason(time_s, row, f0) for row in torque]
+    if dt_s != float(time_s[-1] - time_s[0]) / (time_s.shape[0] - 1):
+        return [_spectrum_or_reason(time_s, row, f0) for row in torque]  # resampled: one by one
+    size = torque.shape[1]
+    step = nperseg - nperseg // 2
+    n_segments = 1 + (size - nperseg) // step
+    used = nperseg + (n_segments - 1) * step
+    freqs, psd = welch_densities(torque[:, size - used :], dt_s, nperseg, step)
+    df = float(freqs[1] - freqs[0])
+    broad_weights = band_weights(freqs, df, BROAD_BAND_F0, f0)
+    narrow_weights = band_weights(freqs, df, NARROW_BAND_F0, f0)
+    found: list[TorqueSpectrum | MetricUndefined] = []
+    for row in psd:
+        broad = float(np.dot(row, broad_weights) * df)
+        narrow = float(np.dot(row, narrow_weights) * df)
+        if not narrow > 0:
+            found.append(MetricUndefined("no torque power at the undulation frequency"))
+            continue
+        found.append(TorqueSpectrum(freqs, row, f0, SEGMENT_PERIODS, n_segments, broad, narrow))
+    return found
+
+
+def _spectrum_or_reason(
+    time_s: FloatArray, torque_Nm: FloatArray, f0_Hz: float
+) -> TorqueSpectrum | MetricUndefined:
+    try:
+        return power_spectrum(time_s, torque_Nm, f0_Hz)
+    except MetricUndefined as error:
+        return error
 
 
 def torque_spectrum(

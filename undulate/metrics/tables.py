@@ -25,29 +25,35 @@ from undulate.metrics.base import (
     start_transient_s,
 )
 from undulate.metrics.ensemble import (
+    MSD_GRID_PER_PERIOD,
     PositionTrace,
     msd_curve,
     position_trace,
     trace_from_positions,
     travel_distance_fit,
 )
-from undulate.metrics.spectra import torque_spectrum
+from undulate.metrics.spectra import TorqueSpectrum, band_powers, torque_spectrum
 from undulate.metrics.timebase import gait_frequency_Hz, gait_period
 from undulate.metrics.tracking import trajectory_tracking
 from undulate.metrics.travel import (
     BACKWARD_THRESHOLD_LAMBDA,
+    GRID_PER_PERIOD,
+    MAX_GAP_INTERVALS,
     TRAP_BAND_LAMBDA,
     TRAP_WINDOW_PERIODS,
+    Episode,
     backward_events_on_grid,
     center_of_mass_x_m,
     position_grid,
     position_in_wavelengths,
     trapping_on_grid,
+    trapping_on_grids,
     travel_distance,
 )
 from undulate.scenario.configuration import Configuration
 from undulate.termination.rules import TimeLimitRule
-from undulate.trajectory import MissingChannelError, Outcome, Trajectory
+from undulate.timeseries import typical_interval
+from undulate.trajectory import FloatArray, MissingChannelError, Outcome, Trajectory
 
 #: Built-in per-trial columns, in table order (after config_index, trial_index and the sweep).
 TRIAL_COLUMNS = (
@@ -137,6 +143,9 @@ SUMMARY_COLUMNS = (
 )
 
 Plugin = Callable[[Trajectory], Mapping[str, Any]]
+#: Samples of the trials whose rows are computed together: a batch of RFT's 401-sample records
+#: holds 1250 trials, of Drake's 10,000-sample records 50 (bounded memory either way).
+BATCH_SAMPLES = 500_000
 _UNDEFINED_ERRORS = (MetricUndefined, MissingChannelError)
 
 
@@ -269,6 +278,191 @@ def _trial_row(
     for name, plugin in plugins:
         _plugin_columns(name, plugin, trajectory, row)
     return {k: (math.nan if v is None else v) for k, v in row.finish().items()}, trace
+
+
+def _uniform_key(trajectory: Trajectory, transient_s: float) -> tuple[Any, ...] | None:
+    """What trials must share to have their rows computed together, or None if this one cannot.
+
+    A batch holds records with a finite center of mass on one gap-free time base, with the same
+    period, wavelength and start transient: then position grids, traps and spectra are the same
+    arithmetic for each, done along one more axis. Anything else takes `_trial_row`.
+    """
+    time_s = trajectory.time_s
+    if (
+        trajectory.n_samples < 2
+        or trajectory.outcome is Outcome.FAILED
+        or trajectory.com_m is None
+        or not (math.isfinite(trajectory.period_s) and trajectory.period_s > 0)
+        or not (math.isfinite(trajectory.wavelength_m) and trajectory.wavelength_m > 0)
+    ):
+        return None
+    return (
+        time_s.tobytes(),
+        float(trajectory.period_s),
+        float(trajectory.wavelength_m),
+        transient_s,
+        trajectory.joint_torques_Nm is not None,
+    )
+
+
+def _trial_rows_together(
+    trajectories: Sequence[Trajectory],
+    duration_s: float | None,
+    plugins: Sequence[tuple[str, Plugin]],
+    transient_s: float,
+) -> list[tuple[dict[str, Any], PositionTrace | None]]:
+    """`_trial_row` of trials that share a `_uniform_key`, the heavy parts computed together.
+
+    The rows equal `_trial_row`'s, value for value and reason for reason (tests check it); a
+    batch whose positions have a gap or a non-finite sample is handed back to `_trial_row`.
+    """
+    first = trajectories[0]
+    measured = [after_transient(t, transient_s) for t in trajectories]
+    x_m = np.stack([np.asarray(m.com_m, dtype=float)[:, 0] for m in measured])
+    time_s = measured[0].time_s
+    period = float(first.period_s)
+    t_periods = (time_s - time_s[0]) / period
+    if not np.isfinite(x_m).all() or time_s.size < 2:
+        return [_trial_row(t, duration_s, plugins, transient_s) for t in trajectories]
+    # gap-free: every interval within what `position_grid` and the MSD trace interpolate across
+    if np.max(np.diff(t_periods)) > MAX_GAP_INTERVALS * typical_interval(t_periods):
+        return [_trial_row(t, duration_s, plugins, transient_s) for t in trajectories]
+    grid_step = 1.0 / GRID_PER_PERIOD
+
+    rows = [_Row(TRIAL_COLUMNS) for _ in trajectories]
+    span_s = float(first.time_s[-1] - first.time_s[0])
+    duration_periods = span_s / period
+    protocol_s = None if duration_s is None else max(duration_s - transient_s, 0.0)
+    for row, trajectory in zip(rows, trajectories, strict=True):
+        row.values.update(
+            seed=trajectory.attrs.get("seed", math.nan),
+            backend=trajectory.attrs.get("backend", ""),
+            outcome=trajectory.outcome.value,
+            reason=trajectory.reason,
+            wavelength_m=float(trajectory.wavelength_m),
+            period_source="record",
+            position_source="",
+            duration_s=span_s,
+            start_transient_s=transient_s,
+            period_s=period,
+            duration_periods=duration_periods,
+            n_completed_periods=math.floor(duration_periods + 1e-9),
+        )
+        for column, channel in (
+            ("gait_frequency_Hz", "joint_angles_rad"),
+            ("commanded_frequency_Hz", "commanded_angles_rad"),
+        ):
+            angles = getattr(trajectory, channel)
+            if angles is None:
+                row.undefined_because(column, f"no {channel} channel")
+                continue
+            row.values[column] = row.attempt(
+                column, functools.partial(gait_frequency_Hz, trajectory.time_s, angles)
+            )
+
+    # travel (paper Fig. 2B): D, and X(t) in wavelengths from the first sample
+    x_lambda = (x_m - x_m[:, :1]) / float(first.wavelength_m)
+    distances = []
+    for row, record in zip(rows, measured, strict=True):
+        values = row.values
+        values["position_source"] = "com_m"
+        values["position_nan_fraction"] = 0.0
+        distance = travel_distance(record, duration_s=protocol_s, period_s=period)
+        distances.append(distance)
+        values.update(
+            x0_m=distance.x0_m, D_m=distance.D_m, D_per_period_lambda=distance.D_per_period
+        )
+        values["D_lambda"] = distance.D_m / float(record.wavelength_m)
+        if distance.reason:
+            row.undefined_because("D_per_period_lambda", distance.reason)
+    maxima = x_lambda.max(axis=1)
+    grid = t_periods[0] + grid_step * np.arange(
+        int(np.floor(float(t_periods[-1] - t_periods[0]) / grid_step + 1e-9)) + 1
+    )
+    x_grid = _interpolated(grid, t_periods, x_lambda)
+    try:
+        traps: list[list[Episode]] | None = trapping_on_grids(
+            grid, x_grid, TRAP_WINDOW_PERIODS, TRAP_BAND_LAMBDA
+        )
+    except MetricUndefined as error:
+        traps = None
+        for row in rows:
+            row.undefined_because("trapping", error)
+    for k, (row, distance) in enumerate(zip(rows, distances, strict=True)):
+        values = row.values
+        values["max_X_lambda"] = float(maxima[k])
+        if distance.duration_periods > 0:
+            values["mean_speed_lambda_per_period"] = values["D_lambda"] / distance.duration_periods
+        mine = None if traps is None else traps[k]
+        events = backward_events_on_grid(grid, x_grid[k], BACKWARD_THRESHOLD_LAMBDA, mine or [])
+        values["n_backward_events"] = len(events)
+        values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
+        if mine is not None:
+            values["n_trap_episodes"] = len(mine)
+            values["trapped_duration_periods"] = float(sum(e.duration_periods for e in mine))
+            if mine:
+                longest = max(mine, key=lambda e: e.duration_periods)
+                values["longest_trap_periods"] = longest.duration_periods
+                values["longest_trap_position_lambda"] = longest.position_lambda
+            else:
+                values["longest_trap_periods"] = 0.0
+    traces = _traces(t_periods, x_lambda, [t.outcome for t in trajectories])
+
+    # the head-torque spectrum (paper Fig. 6B-D)
+    spectra: list[TorqueSpectrum | MetricUndefined | None] = [None] * len(rows)
+    if first.joint_torques_Nm is not None:
+        torques = np.stack([np.asarray(m.joint_torques_Nm)[:, 0] for m in measured])
+        spectra = list(band_powers(time_s, torques, 1.0 / period))
+    for row, record, spectrum in zip(rows, measured, spectra, strict=True):
+        if spectrum is None:  # no torque channel: the reason `torque_spectrum` gives
+            row.attempt("torque_spectrum", functools.partial(torque_spectrum, record))
+        elif isinstance(spectrum, MetricUndefined):
+            row.undefined_because("torque_spectrum", spectrum)
+        else:
+            row.values.update(
+                P_broad_over_P0=spectrum.ratio,
+                P_broad_Nm2=spectrum.P_broad_Nm2,
+                P0_Nm2=spectrum.P0_Nm2,
+                spectrum_periods=spectrum.segment_periods,
+            )
+        _tracking_columns(record, row, period)
+    for row, trajectory in zip(rows, trajectories, strict=True):
+        for name, plugin in plugins:
+            _plugin_columns(name, plugin, trajectory, row)
+    return [
+        ({k: (math.nan if v is None else v) for k, v in row.finish().items()}, trace)
+        for row, trace in zip(rows, traces, strict=True)
+    ]
+
+
+def _traces(
+    t_periods: FloatArray, x_lambda: FloatArray, outcomes: Sequence[Outcome]
+) -> list[PositionTrace]:
+    """`trace_from_positions` of gap-free positions (n, T) on one time base."""
+    count = int(np.floor(t_periods[-1] * MSD_GRID_PER_PERIOD + 1e-9)) + 1
+    grid = np.arange(count) / MSD_GRID_PER_PERIOD
+    on_grid = _interpolated(grid, t_periods, x_lambda)
+    return [
+        PositionTrace(x, float(row[-1]), Outcome(outcome))
+        for x, row, outcome in zip(on_grid, x_lambda, outcomes, strict=True)
+    ]
+
+
+def _interpolated(grid: FloatArray, t: FloatArray, x: FloatArray) -> FloatArray:
+    """`interp_with_gaps` of gap-free rows x (n, T) at `grid`: NaN beyond the last sample."""
+    on_grid = np.stack([np.interp(grid, t, row) for row in x])
+    on_grid[:, grid > t[-1]] = np.nan
+    return on_grid
+
+
+def _tracking_columns(trajectory: Trajectory, row: _Row, period: float) -> None:
+    tracking = row.attempt("tracking", lambda: trajectory_tracking(trajectory, 1.0 / period))
+    if tracking is not None:
+        row.values.update(
+            tracking_rms_error_rad=tracking.rms_error_rad, tracking_lag_s=tracking.lag_s
+        )
+        if not math.isfinite(tracking.lag_s):
+            row.undefined_because("tracking_lag_s", "no gait frequency or no gap-free stretch")
 
 
 def _travel_columns(
@@ -524,26 +718,10 @@ def build_tables(
         identity = {"config_index": config.index, **config.values}
         sweep = sweep or list(config.values)
         rows, traces = [], []
-        for position, trajectory in enumerate(trajectories):
-            stated = trajectory.attrs.get("config_index", config.index)
-            if stated != config.index:
-                raise ValueError(
-                    f"a trajectory of configuration {stated} was grouped under configuration "
-                    f"{config.index}"
-                )
-            configured_s = configured_start_transient_s(
-                config, str(trajectory.attrs.get("backend", ""))
-            )
-            row, trace = _trial_row(trajectory, duration_s, chosen, configured_s)
+        for row, trace in _configuration_trial_rows(config, trajectories, duration_s, chosen):
             if math.isfinite(row["start_transient_s"]):
                 transients_s.append(float(row["start_transient_s"]))
-            rows.append(
-                {
-                    **identity,
-                    "trial_index": int(trajectory.attrs.get("trial_index", position)),
-                    **row,
-                }
-            )
+            rows.append({**identity, **row})
             traces.append(trace)
         frame = pd.DataFrame(
             rows,
@@ -569,6 +747,57 @@ def build_tables(
         ["config_index", "trial_index"], kind="stable", ignore_index=True
     )
     return per_trial, per_config.sort_values("config_index", kind="stable", ignore_index=True)
+
+
+def _configuration_trial_rows(
+    config: Configuration,
+    trajectories: Iterable[Trajectory],
+    duration_s: float,
+    plugins: Sequence[tuple[str, Plugin]],
+) -> list[tuple[dict[str, Any], PositionTrace | None]]:
+    """Each trajectory's row (its trial_index first) and trace, in the order they came.
+
+    Trials that share a `_uniform_key` are computed together, `BATCH_SAMPLES` at a time; the
+    rest one by one. The order is kept, so the ensemble sums add the same numbers in the same
+    order as one trial at a time would.
+    """
+    done: dict[int, tuple[dict[str, Any], PositionTrace | None]] = {}
+    pending: dict[tuple[Any, ...], list[tuple[int, Trajectory]]] = {}
+    pending_samples: dict[tuple[Any, ...], int] = {}
+
+    def store(position: int, trajectory: Trajectory, found: Any) -> None:
+        row, trace = found
+        number = int(trajectory.attrs.get("trial_index", position))
+        done[position] = ({"trial_index": number, **row}, trace)
+
+    def finish(key: tuple[Any, ...]) -> None:
+        batch = pending.pop(key)
+        pending_samples.pop(key)
+        found = _trial_rows_together([t for _, t in batch], duration_s, plugins, key[3])
+        for (position, trajectory), result in zip(batch, found, strict=True):
+            store(position, trajectory, result)
+
+    for position, trajectory in enumerate(trajectories):
+        stated = trajectory.attrs.get("config_index", config.index)
+        if stated != config.index:
+            raise ValueError(
+                f"a trajectory of configuration {stated} was grouped under configuration "
+                f"{config.index}"
+            )
+        configured_s = configured_start_transient_s(
+            config, str(trajectory.attrs.get("backend", ""))
+        )
+        key = _uniform_key(trajectory, start_transient_s(trajectory, configured_s))
+        if key is None:
+            store(position, trajectory, _trial_row(trajectory, duration_s, plugins, configured_s))
+            continue
+        pending.setdefault(key, []).append((position, trajectory))
+        pending_samples[key] = pending_samples.get(key, 0) + trajectory.n_samples
+        if pending_samples[key] >= BATCH_SAMPLES:
+            finish(key)
+    for key in list(pending):
+        finish(key)
+    return [done[position] for position in sorted(done)]
 
 
 def _union_columns(rows: Sequence[Mapping[str, Any]], leading: Sequence[str]) -> list[str]:

@@ -251,39 +251,56 @@ def trapping_on_grid(
     grid: FloatArray, x: FloatArray, window_periods: float, band_lambda: float
 ) -> list[Episode]:
     """`trapping_episodes` of X already on `position_grid`."""
+    return trapping_on_grids(grid, x[None, :], window_periods, band_lambda)[0]
+
+
+def trapping_on_grids(
+    grid: FloatArray, x: FloatArray, window_periods: float, band_lambda: float
+) -> list[list[Episode]]:
+    """`trapping_on_grid` of many trials at once: X (n, G) on one `position_grid` (G,).
+
+    The running mean and the window's extremes are computed along the time axis of all trials
+    together, in the same order as for one, so each trial's episodes are the same.
+    """
     _require_span(grid, window_periods + 1.0)
     n = GRID_PER_PERIOD  # one-period running mean over n + 1 points, centred
-    filled = np.where(np.isfinite(x), x, 0.0)
-    csum = np.concatenate(([0.0], np.cumsum(filled)))
-    cnan = np.concatenate(([0], np.cumsum(~np.isfinite(x))))
+    finite = np.isfinite(x)
+    filled = np.where(finite, x, 0.0)
+    size = x.shape[1]
+    csum = np.concatenate((np.zeros((x.shape[0], 1)), np.cumsum(filled, axis=1)), axis=1)
+    cnan = np.concatenate(
+        (np.zeros((x.shape[0], 1), dtype=np.int64), np.cumsum(~finite, axis=1)), axis=1
+    )
     xbar = np.full(x.shape, np.nan)
     half = n // 2
-    window_sum = csum[n + 1 :] - csum[: -n - 1]
-    window_nan = cnan[n + 1 :] - cnan[: -n - 1]
-    xbar[half : x.size - half] = np.where(window_nan == 0, window_sum / (n + 1), np.nan)
+    window_sum = csum[:, n + 1 :] - csum[:, : -n - 1]
+    window_nan = cnan[:, n + 1 :] - cnan[:, : -n - 1]
+    xbar[:, half : size - half] = np.where(window_nan == 0, window_sum / (n + 1), np.nan)
     w = int(round(window_periods * GRID_PER_PERIOD)) | 1  # odd, so windows are centred
+    known = np.isfinite(xbar)
     top = ndimage.maximum_filter1d(
-        np.where(np.isfinite(xbar), xbar, np.inf), w, mode="constant", cval=np.inf
+        np.where(known, xbar, np.inf), w, axis=1, mode="constant", cval=np.inf
     )
     bottom = ndimage.minimum_filter1d(
-        np.where(np.isfinite(xbar), xbar, -np.inf), w, mode="constant", cval=-np.inf
+        np.where(known, xbar, -np.inf), w, axis=1, mode="constant", cval=-np.inf
     )
     quiet = top - bottom <= band_lambda
-    cover = np.zeros(x.size + 1, dtype=np.int64)
-    centres = np.flatnonzero(quiet)
-    np.add.at(cover, np.clip(centres - w // 2, 0, x.size), 1)
-    np.add.at(cover, np.clip(centres + w // 2 + 1, 0, x.size), -1)
-    starts, stops = true_runs(np.cumsum(cover[:-1]) > 0)
+    # a sample is in an episode when a quiet window's centre lies within w // 2 of it
+    covered = ndimage.maximum_filter1d(quiet, w, axis=1, mode="constant", cval=False)
     step = 1.0 / GRID_PER_PERIOD
-    episodes = []
-    for s, e in zip(starts, stops, strict=True):
-        segment = x[s:e]
-        episodes.append(
-            Episode(
-                float(grid[s]),
-                float(grid[s] + (e - s) * step),
-                float(np.nanmean(xbar[s:e])),
-                float(0.5 * (np.nanmax(segment) - np.nanmin(segment))),
-            )
-        )
-    return episodes
+    found: list[list[Episode]] = []
+    for row in range(x.shape[0]):
+        episodes = []
+        if covered[row].any():
+            for s, e in zip(*true_runs(covered[row]), strict=True):
+                segment = x[row, s:e]
+                episodes.append(
+                    Episode(
+                        float(grid[s]),
+                        float(grid[s] + (e - s) * step),
+                        float(np.nanmean(xbar[row, s:e])),
+                        float(0.5 * (np.nanmax(segment) - np.nanmin(segment))),
+                    )
+                )
+        found.append(episodes)
+    return found

@@ -34,13 +34,31 @@ SCENARIOS = [
 ]
 
 
+#: The golden scenario records the center of mass and torques; some tests need the shape too.
+EVERY_CHANNEL = "recording.channels=[com_m,body_points_m,joint_angles_rad,joint_torques_Nm]"
+
+
 def test_conformance_checks_pass_on_boulders_and_on_the_drag_landscape():
     check_backend("rft")  # the default conformance scenario: aubry_andre boulders
     check_backend("rft", SCENARIOS[0])
 
 
+def test_records_only_the_channels_the_scenario_asks_for():
+    scenario = load_scenario(SCENARIOS[0], ["trials.count=2"])
+    assert scenario.recording.channels == ["com_m", "joint_torques_Nm"]
+    config = configurations(scenario)[1]
+    for record in RFTBackend.for_configuration(config).run_trials(config, trial_specs(config)):
+        assert record.channels == ("com_m", "joint_torques_Nm")
+
+
 def test_runs_the_golden_scenario_from_the_registry():
-    scenario = load_scenario(SCENARIOS[0], ["trials.count=3"])
+    scenario = load_scenario(
+        SCENARIOS[0],
+        [
+            "trials.count=3",
+            "recording.channels=[com_m,body_points_m,joint_angles_rad,joint_torques_Nm]",
+        ],
+    )
     backend_cls = get_backend("rft")
     assert backend_cls is RFTBackend
     configs = configurations(scenario)
@@ -75,7 +93,7 @@ def test_runs_the_golden_scenario_from_the_registry():
 
 
 def test_body_points_lie_on_the_prescribed_wave():
-    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=1"]))[0]
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=1", EVERY_CHANNEL]))[0]
     trial = trial_specs(config)[0]
     backend = RFTBackend.for_configuration(config)
     record = backend.run_trial(config, trial)
@@ -215,7 +233,7 @@ def test_torque_scale_is_the_drag_coefficient(make_config):
 def test_a_trial_is_bit_identical_whatever_it_is_batched_with():
     """Shards of any composition give the same records: the compiled kernel treats each trial
     on its own, and the executors rely on it."""
-    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=70"]))[6]
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=70", EVERY_CHANNEL]))[6]
     backend = RFTBackend.for_configuration(config)
     trials = trial_specs(config)
     batch = backend.run_trials(config, trials)

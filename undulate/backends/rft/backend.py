@@ -197,7 +197,11 @@ class RFTBackend(Backend[RFTOptions]):
         return self.run_trials(config, [trial])[0]
 
     def run_trials(self, config: Configuration, trials: Sequence[TrialSpec]) -> list[Trajectory]:
-        """Integrate every trial of the configuration in one vectorized call, then record each."""
+        """Integrate every trial of the configuration in one vectorized call, then record each.
+
+        The channels the scenario's ``recording.channels`` asks for, and only those, are
+        computed for all trials at once (the same elementwise arithmetic as one trial at a time).
+        """
         if not trials:
             return []
         model = self.model(config)
@@ -211,13 +215,28 @@ class RFTBackend(Backend[RFTOptions]):
         duration = config.scenario.gait.duration_s
         n_samples = int(math.floor(duration * recording.rate_Hz + 1e-9)) + 1
         time_s = np.arange(n_samples) / recording.rate_Hz
-        # A diverging trial becomes non-finite; `_record` marks it failed, the rest go on.
+        # A diverging trial becomes non-finite; it is recorded failed, the rest go on.
         with np.errstate(over="ignore", invalid="ignore"):
             grid = self.integrate(config, model, x0, wave_phase)
             x_rec = integrate.hermite_quintic(grid, time_s)
+        finite = np.asarray(np.isfinite(x_rec).all(axis=0), dtype=bool)
+        channels = self._channels(config, model, time_s, x_rec[:, finite].T, wave_phase[finite])
+        shared = self._attrs(model)
         result = []
         for i, trial in enumerate(trials):
-            trajectory = self._record(config, model, time_s, x_rec[:, i], wave_phase[i])
+            if finite[i]:
+                row = int(np.count_nonzero(finite[:i]))
+                trajectory = Trajectory(
+                    time_s=time_s,
+                    outcome=Outcome.TIME_LIMIT,
+                    reason="time_limit",
+                    wavelength_m=model.body.wavelength_m,
+                    period_s=model.body.period_s,
+                    attrs={**shared, **self._localization(time_s, x_rec[:, i], model.body)},
+                    **{name: values[row] for name, values in channels.items()},
+                )
+            else:
+                trajectory = self._diverged(model, time_s, x_rec[:, i], shared)
             trajectory.attrs.update(
                 backend=self.name,
                 config_index=config.index,
@@ -234,23 +253,15 @@ class RFTBackend(Backend[RFTOptions]):
             result.append(trajectory)
         return result
 
-    def _record(
-        self,
-        config: Configuration,
-        model: Model,
-        time_s: np.ndarray,
-        x_m: np.ndarray,
-        wave_phase: float,
-    ) -> Trajectory:
-        """The trajectory record of one trial from its center positions at the sample times."""
-        body, channels = model.body, set(config.scenario.recording.channels)
+    def _attrs(self, model: Model) -> dict[str, Any]:
+        """The facts every trial of a configuration records (computed once per shard)."""
         opts = self.options
-        attrs: dict[str, Any] = {
+        return {
             "lock_parameter": model.lock_parameter,
             "delta": model.delta,
             "gamma": model.gamma,
-            "amplitude_m": body.amplitude_m,
-            "body_length_m": body.length_m,
+            "amplitude_m": model.body.amplitude_m,
+            "body_length_m": model.body.length_m,
             "steps_per_period": opts.steps_per_period,
             "rhs": opts.rhs,
             "torque_units": f"N·m for C_L = {opts.drag_coefficient_N_s_per_m2} N·s/m² "
@@ -258,56 +269,86 @@ class RFTBackend(Backend[RFTOptions]):
             # the prescribed wave runs at full amplitude from t = 0: no start ramp to leave out
             "start_transient_s": 0.0,
         }
-        finite = np.isfinite(x_m)
-        if not finite.all():
-            keep = max(1, int(np.argmin(finite)))
-            return Trajectory(
-                time_s=time_s[:keep],
-                outcome=Outcome.FAILED,
-                reason="rft: the integration diverged (non-finite position)",
-                wavelength_m=body.wavelength_m,
-                period_s=body.period_s,
-                com_m=np.column_stack([x_m[:keep], np.zeros((keep, 2))]),
-                attrs=attrs,
-            )
-        attrs.update(self._localization(time_s, x_m, body))
-        robot = config.scenario.robot
-        s_modules = body.modules_on_wave_m(time_s, wave_phase, robot.link_pitch_m, robot.n_modules)
-        fields: dict[str, Any] = {}
-        if "com_m" in channels:
-            fields["com_m"] = np.column_stack([x_m, np.zeros((x_m.size, 2))])
-        if "body_points_m" in channels:
-            y = body.lateral_displacement_m(s_modules, time_s[:, None], wave_phase)
-            x = x_m[:, None] + s_modules
-            fields["body_points_m"] = np.stack([x, y, np.zeros_like(y)], axis=-1)
-        if "joint_angles_rad" in channels:
-            heading = body.heading_rad(s_modules, time_s[:, None], wave_phase)
-            fields["joint_angles_rad"] = heading[:, 1:] - heading[:, :-1]
-        if "joint_torques_Nm" in channels:
-            if opts.rhs == "quadrature":
-                moments = bending_moments_quadrature
-                u_m_s = velocity_quadrature(model.landscape, body, x_m, time_s, wave_phase)
-            else:
-                moments = bending_moments_closed_form
-                u_m_s = velocity_closed_form(model.coefficients, x_m, time_s, wave_phase)
-            fields["joint_torques_Nm"] = moments(
-                model.landscape,
-                body,
-                x_m[None, :],
-                u_m_s[None, :],
-                time_s,
-                np.array([wave_phase]),
-                opts.drag_coefficient_N_s_per_m2,
-            )[0]
+
+    def _diverged(
+        self, model: Model, time_s: np.ndarray, x_m: np.ndarray, shared: dict[str, Any]
+    ) -> Trajectory:
+        """The record of a trial whose integration diverged: its samples up to the divergence."""
+        keep = max(1, int(np.argmin(np.isfinite(x_m))))
         return Trajectory(
-            time_s=time_s,
-            outcome=Outcome.TIME_LIMIT,
-            reason="time_limit",
-            wavelength_m=body.wavelength_m,
-            period_s=body.period_s,
-            attrs=attrs,
-            **fields,
+            time_s=time_s[:keep],
+            outcome=Outcome.FAILED,
+            reason="rft: the integration diverged (non-finite position)",
+            wavelength_m=model.body.wavelength_m,
+            period_s=model.body.period_s,
+            com_m=np.column_stack([x_m[:keep], np.zeros((keep, 2))]),
+            attrs=dict(shared),
         )
+
+    def _torques(
+        self, model: Model, time_s: np.ndarray, x_m: np.ndarray, wave_phase: float
+    ) -> np.ndarray:
+        """(T, N) joint torques of one trial from its center positions (T,) [N·m]."""
+        opts, body = self.options, model.body
+        if opts.rhs == "quadrature":
+            moments = bending_moments_quadrature
+            u_m_s = velocity_quadrature(model.landscape, body, x_m, time_s, wave_phase)
+        else:
+            moments = bending_moments_closed_form
+            u_m_s = velocity_closed_form(model.coefficients, x_m, time_s, wave_phase)
+        return moments(
+            model.landscape,
+            body,
+            x_m[None, :],
+            u_m_s[None, :],
+            time_s,
+            np.array([wave_phase]),
+            opts.drag_coefficient_N_s_per_m2,
+        )[0]
+
+    def _channels(
+        self,
+        config: Configuration,
+        model: Model,
+        time_s: np.ndarray,
+        x_m: np.ndarray,
+        wave_phase: np.ndarray,
+    ) -> dict[str, np.ndarray]:
+        """The recorded channels of trials with center positions `x_m` (n, T), each (n, T, ...).
+
+        Only the channels the scenario asks for are computed.
+        """
+        body, wanted = model.body, set(config.scenario.recording.channels)
+        n, n_samples = x_m.shape
+        fields: dict[str, np.ndarray] = {}
+        if "com_m" in wanted:
+            fields["com_m"] = np.stack([x_m, np.zeros_like(x_m), np.zeros_like(x_m)], axis=-1)
+        phase: Any = wave_phase[:, None, None]  # (n, 1, 1): broadcasts over samples, modules
+        if {"body_points_m", "joint_angles_rad"} & wanted:
+            robot = config.scenario.robot
+            s_modules = body.modules_on_wave_m(time_s, phase, robot.link_pitch_m, robot.n_modules)
+        if "body_points_m" in wanted:
+            y = body.lateral_displacement_m(s_modules, time_s[:, None], phase)
+            x = x_m[:, :, None] + s_modules
+            fields["body_points_m"] = np.stack([x, y, np.zeros_like(y)], axis=-1)
+        if "joint_angles_rad" in wanted:
+            heading = body.heading_rad(s_modules, time_s[:, None], phase)
+            fields["joint_angles_rad"] = heading[:, :, 1:] - heading[:, :, :-1]
+        if "joint_torques_Nm" in wanted:
+            # One trial at a time: the complex arithmetic of the moments is not bit-identical
+            # across batch sizes, and a trial's record must not depend on its shard.
+            fields["joint_torques_Nm"] = (
+                np.stack(
+                    [
+                        self._torques(model, time_s, x, phi)
+                        for x, phi in zip(x_m, wave_phase, strict=True)
+                    ]
+                )
+                if n
+                else np.zeros((0, n_samples, body.n_joints))
+            )
+        assert all(values.shape[:2] == (n, n_samples) for values in fields.values())
+        return fields
 
     def _localization(self, time_s: np.ndarray, x_m: np.ndarray, body: Undulator) -> dict[str, Any]:
         """Whether and when the localization rule fires on the whole simulated record.
