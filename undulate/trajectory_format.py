@@ -350,6 +350,7 @@ def _iter_version2(root: Any, wanted: set[int] | None) -> Iterator[Trajectory]:
     if not chosen:
         return
     stored = [name for name in ("time_s", *CHANNELS) if name in root]
+    in_file = set(stored)
     whole = wanted is None or len(chosen) > len(index) // 4
     # Reading a whole dataset at once is what makes reading cheap; a few trials read their rows.
     arrays = {name: np.asarray(root[name][()], dtype=np.float64) for name in stored if whole}
@@ -370,7 +371,7 @@ def _iter_version2(root: Any, wanted: set[int] | None) -> Iterator[Trajectory]:
             wavelength_m=float(index.wavelength_m[k]),
             period_s=float(index.period_s[k]),
             attrs=info["attrs"],
-            **{name: channel(name) for name in CHANNELS if name in has and name in root},
+            **{name: channel(name) for name in CHANNELS if name in has and name in in_file},
         )
 
 
