@@ -16,6 +16,7 @@ from undulate.store import (
 )
 from undulate.store.format import failed_trajectory
 from undulate.trajectory import CHANNELS, Outcome, Trajectory
+from undulate.trajectory_format import GZIP_S_PER_MB, compression_pays, stored_megabytes
 
 
 def full_trajectory(rng, n=300, n_joints=9, trial_index=0):
@@ -128,3 +129,29 @@ def test_foreign_files_are_refused(tmp_path):
         h5.attrs["format_version"] = 99
     with pytest.raises(TrajectoryFileError, match="version 99"):
         read_trajectories(path)
+
+
+def test_uncompressed_files_are_checksummed_and_read_the_same(tmp_path):
+    rng = np.random.default_rng(6)
+    records = [full_trajectory(rng, n=400, trial_index=i) for i in range(3)]
+    (tmp_path / "plain.h5").write_bytes(encode_trajectories(records, compress=False))
+    (tmp_path / "gzip.h5").write_bytes(encode_trajectories(records, compress=True))
+    with h5py.File(tmp_path / "plain.h5") as plain, h5py.File(tmp_path / "gzip.h5") as packed:
+        assert plain["trajectories/com_m"].compression is None
+        assert plain["trajectories/com_m"].fletcher32  # still checksummed
+        assert packed["trajectories/com_m"].compression == "gzip"
+    plain = read_trajectories(tmp_path / "plain.h5")
+    for a, b in zip(plain, read_trajectories(tmp_path / "gzip.h5"), strict=True):
+        for name in CHANNELS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_compression_is_chosen_when_it_costs_a_tenth_of_the_compute_time_or_less():
+    rng = np.random.default_rng(7)
+    records = [full_trajectory(rng, n=1000, trial_index=i) for i in range(2)]
+    megabytes = stored_megabytes(records)
+    # 1000 samples x (1 + 3 + 30 + 9 + 9 + 9) values x 4 bytes, two trials
+    assert megabytes == pytest.approx(2 * 1000 * 61 * 4e-6)
+    gzip_s = GZIP_S_PER_MB * megabytes
+    assert compression_pays(records, compute_s=10.0 * gzip_s)
+    assert not compression_pays(records, compute_s=9.0 * gzip_s)
