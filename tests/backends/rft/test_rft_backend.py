@@ -34,7 +34,7 @@ SCENARIOS = [
 ]
 
 
-#: The golden scenario records the center of mass and torques; some tests need the shape too.
+#: The golden scenario records no joint angles; some tests need every channel.
 EVERY_CHANNEL = "recording.channels=[com_m,body_points_m,joint_angles_rad,joint_torques_Nm]"
 
 
@@ -45,10 +45,10 @@ def test_conformance_checks_pass_on_boulders_and_on_the_drag_landscape():
 
 def test_records_only_the_channels_the_scenario_asks_for():
     scenario = load_scenario(SCENARIOS[0], ["trials.count=2"])
-    assert scenario.recording.channels == ["com_m", "joint_torques_Nm"]
+    assert scenario.recording.channels == ["com_m", "body_points_m", "joint_torques_Nm"]
     config = configurations(scenario)[1]
     for record in RFTBackend.for_configuration(config).run_trials(config, trial_specs(config)):
-        assert record.channels == ("com_m", "joint_torques_Nm")
+        assert record.channels == ("com_m", "body_points_m", "joint_torques_Nm")
 
 
 def test_runs_the_golden_scenario_from_the_registry():
