@@ -132,43 +132,78 @@ def time_bare(
     return {"wall_s": statistics.median(wall), "cpu_s": statistics.median(cpu)}
 
 
-def compare_with_bare(repeats: int) -> None:
-    """The project's trial against the bare diagram of the same scene, side by side."""
-    print(
-        f"\nproject against the bare diagram (h = 0, {TRIAL_S:.0f} s trials, medians of {repeats})"
-    )
-    print(
-        f"{'contact':14s} {'project cpu s':>14s} {'bare cpu s':>11s} {'ratio':>6s} "
-        f"{'project RTF':>12s} {'bare RTF':>9s} {'project wall s':>15s} {'bare wall s':>12s}"
-    )
-    for contact in ("point", "hydroelastic"):
-        options = {"contact_model": contact}
-        project = time_case(0.0, options, repeats)
-        bare = time_bare(0.0, options, repeats)
-        print(
-            f"{contact:14s} {project['cpu_s']:14.2f} {bare['cpu_s']:11.2f} "
-            f"{project['cpu_s'] / bare['cpu_s']:6.2f} {TRIAL_S / project['cpu_s']:11.1f}x "
-            f"{TRIAL_S / bare['cpu_s']:8.1f}x {project['wall_s']:15.2f} {bare['wall_s']:12.2f}",
-            flush=True,
-        )
-
-
-#: The bare diagram with the project's per-step additions, one at a time (hydroelastic, h = 0).
-EXTRAS: list[tuple[str, dict[str, Any]]] = [
-    ("bare: Sine command, one AdvanceTo per cycle", {}),
-    ("+ the project's ramped spline command", {"command": "spline"}),
+#: The steps from the bare diagram to the project's trial, one change at a time (h = 0):
+#: (label, build_bare keywords, or None for the project's own trial).
+LADDER: list[tuple[str, dict[str, Any] | None]] = [
+    ("bare: C++ Sine, one AdvanceTo per cycle", {}),
+    ("+ the same gait through the spline source", {"command": "sine_spline"}),
+    ("+ the project's start ramp (its physics)", {"command": "spline"}),
     ("+ the two per-step loggers", {"command": "spline", "loggers": True}),
+    ("the project's trial", None),
 ]
 
 
-def per_step_extras(repeats: int) -> None:
-    """What the project's spline source and per-step loggers cost inside Drake."""
-    n = max(3, repeats)
-    print(f"\nthe project's additions on the bare diagram (hydroelastic, h = 0, medians of {n})")
-    print(f"{'diagram':46s} {'cpu s':>7s} {'RTF':>7s}")
-    for label, variant in EXTRAS:
-        r = time_bare(0.0, {}, max(3, repeats), **variant)
-        print(f"{label:46s} {r['cpu_s']:7.2f} {TRIAL_S / r['cpu_s']:6.1f}x", flush=True)
+def project_trial_cpu_s(backend: DrakeBackend, config: Any, trial: Any) -> float:
+    """CPU seconds of one project trial (its scene already built)."""
+    cpu_start = time.process_time()
+    backend.run_trial(config, trial)
+    return time.process_time() - cpu_start
+
+
+def compare_with_bare(repeats: int, contacts: tuple[str, ...]) -> None:
+    """The project's trial against the bare diagram of the same scene, in interleaved rounds.
+
+    Each round times every rung of LADDER once, so a slow spell of the shared machine hits a
+    whole round; the ratios are taken within each round and their median is printed. Every
+    rung runs the project's trial 0 (the same gait phase and start), so the project's trial and
+    the last two rungs simulate the same physics, and the rungs before them differ from it only
+    by the start ramp.
+    """
+    from drake_bare import build_bare, run_bare, start_pose_m
+
+    config = golden_config(0.0)
+    layout = config.layout()
+    for contact in contacts:
+        options = DrakeOptions(contact_model=contact)
+        backend = DrakeBackend(options)
+        backend.scene(config, layout)
+        trial = trial_specs(config, 1)[0]
+        pose = start_pose_m(config, layout, options)
+        bare = {
+            label: build_bare(config, layout, options, **variant)
+            for label, variant in LADDER
+            if variant is not None
+        }
+        cpu: dict[str, list[float]] = {label: [] for label, _ in LADDER}
+        for _ in range(repeats):
+            for label, variant in LADDER:
+                if variant is None:
+                    cpu[label].append(project_trial_cpu_s(backend, config, trial))
+                else:
+                    cpu_start = time.process_time()
+                    run_bare(bare[label], pose, TRIAL_S)
+                    cpu[label].append(time.process_time() - cpu_start)
+        bare_s, project_s = cpu[LADDER[0][0]], cpu[LADDER[-1][0]]
+        print(
+            f"\n{contact} contact, h = 0, {TRIAL_S:.0f} s trials, {repeats} interleaved rounds "
+            f"(load average now {os.getloadavg()[0]:.1f})"
+        )
+        print(f"{'diagram':44s} {'cpu s':>7s} {'x bare':>7s} {'RTF':>6s}   per round")
+        for label, _ in LADDER:
+            ratios = [c / b for c, b in zip(cpu[label], bare_s, strict=True)]
+            median_s = statistics.median(cpu[label])
+            print(
+                f"{label:44s} {median_s:7.2f} {statistics.median(ratios):7.3f} "
+                f"{TRIAL_S / median_s:5.1f}x   " + " ".join(f"{c:.2f}" for c in cpu[label]),
+                flush=True,
+            )
+        ratios = sorted(p / b for p, b in zip(project_s, bare_s, strict=True))
+        print(
+            f"project / bare ({contact}): {statistics.median(ratios):.3f} "
+            f"(median of {repeats} rounds; range {ratios[0]:.3f} to {ratios[-1]:.3f}; "
+            "target <= 1.2)",
+            flush=True,
+        )
 
 
 #: Bare-diagram variants of the contact-cost study: (label, option overrides, build_bare keywords).
@@ -233,14 +268,19 @@ def main() -> None:
         "--only-bare", action="store_true", help="only the project/bare comparison and profile"
     )
     parser.add_argument("--costs", action="store_true", help="the bare diagram's contact costs")
+    parser.add_argument(
+        "--contact",
+        choices=("hydroelastic", "point"),
+        action="append",
+        help="contact model(s) of the project/bare comparison (default: both)",
+    )
     args = parser.parse_args()
     if args.only_bare or args.costs:
         print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
         if args.only_bare:
-            compare_with_bare(args.repeats)
+            compare_with_bare(args.repeats, tuple(args.contact or ("hydroelastic", "point")))
             profile_trial()
         if args.costs:
-            per_step_extras(args.repeats)
             contact_costs(args.repeats)
         print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
         return
@@ -259,7 +299,7 @@ def main() -> None:
                 f"{r['advance_s']:13.3f} {r['rtf']:6.1f}x {r['build_s']:8.2f}",
                 flush=True,
             )
-    compare_with_bare(args.repeats)
+    compare_with_bare(args.repeats, tuple(args.contact or ("hydroelastic", "point")))
     print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 

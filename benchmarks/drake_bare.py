@@ -64,13 +64,25 @@ def _props(
     return props
 
 
-def gait_sine_parameters(config: Configuration) -> tuple[float, float, np.ndarray]:
+def trial_phase_rad(config: Configuration, options: DrakeOptions) -> float:
+    """The gait phase of the project's trial 0, so the bare diagram drives the same wave."""
+    from undulate.scenario import trial_specs
+    from undulate.sim.trial import prepare_trial
+
+    return prepare_trial(
+        config, trial_specs(config, 1)[0], "drake", options
+    ).start.initial.phase_rad
+
+
+def gait_sine_parameters(
+    config: Configuration, phase_rad: float
+) -> tuple[float, float, np.ndarray]:
     """(amplitude [rad], omega [rad/s], phases (N,) [rad]) with q_m(t) = A sin(omega t + p_m)."""
     gait = config.scenario.gait
     n = config.scenario.robot.n_joints
     t = np.array([100.0 * gait.period_s])  # far past any ramp
-    q = gait.joint_angles_rad(t, n, 0.0)[0]
-    v = gait.joint_velocities_rad_s(t, n, 0.0)[0]
+    q = gait.joint_angles_rad(t, n, phase_rad)[0]
+    v = gait.joint_velocities_rad_s(t, n, phase_rad)[0]
     amplitude = math.radians(gait.amplitude_deg)
     omega = 2.0 * math.pi / gait.period_s
     # q = A sin(psi), v = A omega cos(psi) with psi = omega t + p (the sign of omega in v).
@@ -88,13 +100,17 @@ def build_bare(
     collision: bool = True,
     pressure_pairs: str = "boulders",
     command: str = "sine",
-    loggers: bool = False,
+    loggers: bool | str = False,
 ) -> BareScene:
     """Build the bare diagram. pressure_pairs: 'none', 'boulders' (project default) or 'all'.
 
-    command='spline' feeds the servos from a TrajectorySource of a cubic Hermite spline of the
-    project's ramped command (knots every 40 ms, as the backend builds it), and loggers=True adds
-    the project's two per-step LogVectorOutput sinks: the two per-step costs the project adds
+    The command is the gait at the phase of the project's trial 0. command='sine' (default) is
+    Drake's C++ `Sine` at full amplitude from t = 0; 'sine_spline' is the same command through
+    a `TrajectorySource` of a cubic Hermite spline, knots every 40 ms (the source's cost, the
+    physics unchanged to the spline's 1e-6 rad); 'spline' is the project's own command, ramped
+    in over the start ramp, through the same source (the project's physics). loggers=True adds
+    the project's two per-step LogVectorOutput sinks ('per_step': per-step publishing instead
+    of periodic; 'state_only': the state sink alone): the per-step costs the project adds
     inside Drake, measured one at a time.
     """
     from pydrake.geometry import Box, HalfSpace, Sphere
@@ -229,39 +245,50 @@ def build_bare(
 
     n = robot.n_joints
     desired_port = plant.get_desired_state_input_port(bodies[0].model_instance())
-    if command == "spline":
+    phase_rad = trial_phase_rad(config, options)
+    if command in ("spline", "sine_spline"):
+        spline = _command_spline(config, options, phase_rad, ramped=command == "spline")
         builder.Connect(
             builder.AddSystem(
-                TrajectorySource(_command_spline(config, options), output_derivative_order=1)
+                TrajectorySource(spline, output_derivative_order=1)
             ).get_output_port(),
             desired_port,
         )
     else:
-        amplitude, omega, phases = gait_sine_parameters(config)
+        amplitude, omega, phases = gait_sine_parameters(config, phase_rad)
         sine = builder.AddSystem(Sine(np.full(n, amplitude), np.full(n, omega), phases))
         mux = builder.AddSystem(Multiplexer([n, n]))
         builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
         builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
         builder.Connect(mux.get_output_port(0), desired_port)
     if loggers:
-        step_s = options.time_step_s
+        step_s = 0.0 if loggers == "per_step" else options.time_step_s
         LogVectorOutput(plant.get_state_output_port(bodies[0].model_instance()), builder, step_s)
-        LogVectorOutput(
-            plant.get_net_actuation_output_port(bodies[0].model_instance()), builder, step_s
-        )
+        if loggers != "state_only":
+            LogVectorOutput(
+                plant.get_net_actuation_output_port(bodies[0].model_instance()), builder, step_s
+            )
     diagram = builder.Build()
     return BareScene(diagram, plant, bodies[0], config.period_s)
 
 
-def _command_spline(config: Configuration, options: DrakeOptions) -> Any:
-    """The project's servo command, q*(t + dt) with the start ramp, as a Hermite spline."""
+def _command_spline(
+    config: Configuration, options: DrakeOptions, phase_rad: float, *, ramped: bool
+) -> Any:
+    """The servo command q*(t + dt) as a spline: the project's own (ramped) or the plain gait."""
     from pydrake.trajectories import PiecewisePolynomial
 
-    from undulate.backends.drake.backend import COMMAND_KNOT_S, commanded_state
+    from undulate.backends.drake.backend import COMMAND_KNOT_S, command_spline
+    from undulate.scenario import trial_specs
+    from undulate.sim.command import commanded_state
+    from undulate.sim.trial import prepare_trial
 
+    if ramped:
+        prepared = prepare_trial(config, trial_specs(config, 1)[0], "drake", options)
+        return command_spline(prepared, options.time_step_s)
     dt_s = options.time_step_s
     knots_s = np.arange(0.0, config.scenario.gait.duration_s + 3 * COMMAND_KNOT_S, COMMAND_KNOT_S)
-    q, v = commanded_state(config, options, knots_s + dt_s, 0.0)
+    q, v = commanded_state(config, 0.0, knots_s + dt_s, phase_rad)
     return PiecewisePolynomial.CubicHermite(knots_s, q.T, v.T)
 
 
@@ -269,17 +296,11 @@ def start_pose_m(
     config: Configuration, layout: TerrainLayout, options: DrakeOptions
 ) -> list[float]:
     """The project's straight start for trial 0: head position [x, y, z] [m]."""
-    from undulate.backends.drake.backend import start_lateral_offset_m
     from undulate.scenario import trial_specs
-    from undulate.scenario.configuration import initial_conditions
+    from undulate.sim.trial import prepare_trial
 
-    robot = config.scenario.robot
-    start = initial_conditions(config, trial_specs(config, 1)[0].rng())
-    return [
-        start.com_x_m + 0.5 * robot.n_joints * robot.link_pitch_m,
-        start_lateral_offset_m(config, layout, options),
-        0.5 * robot.module_height_m,
-    ]
+    prepared = prepare_trial(config, trial_specs(config, 1)[0], "drake", options)
+    return [float(x) for x in prepared.head_position_m]
 
 
 def run_bare(

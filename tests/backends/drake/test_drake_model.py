@@ -12,7 +12,8 @@ import pytest
 
 from undulate.backends.base import finish_trajectory
 from undulate.backends.drake import DrakeBackend, DrakeOptions
-from undulate.backends.drake.backend import _TrialRun
+from undulate.backends.drake import backend as drake_backend
+from undulate.backends.drake.backend import _TrialRun, command_spline
 from undulate.backends.drake.kinematics import module_centers_m
 from undulate.scenario import configurations, trial_specs, validate_scenario
 from undulate.sim import commanded_state
@@ -41,7 +42,7 @@ def started(config, options=None, trial_index=0):
     start = prepared.start.initial
     scene = backend.scene(config, prepared.start.layout)
     run = _TrialRun(prepared, backend.options, scene)
-    scene.desired_source.UpdateTrajectory(run._desired_trajectory())
+    scene.desired_source.UpdateTrajectory(command_spline(prepared, scene.time_step_s))
     context = run._initial_context()
     simulator = Simulator(scene.diagram, context)
     simulator.Initialize()
@@ -183,23 +184,23 @@ def test_rules_applied_during_the_run_equal_rules_applied_afterwards():
 def test_non_finite_command_fails_the_trial_and_the_next_trial_runs(monkeypatch):
     config = config_of(cycles=0.5)
     backend = DrakeBackend(FAST)
-    original = _TrialRun._desired_trajectory
+    original = command_spline
 
-    def poisoned(self):
+    def poisoned(prepared, time_step_s):
         from pydrake.trajectories import PiecewisePolynomial
 
-        good = original(self)
+        good = original(prepared, time_step_s)
         times = np.array(good.get_segment_times())
         values = np.hstack([good.value(t) for t in times])
         values[:, times > 0.3] = np.nan
         return PiecewisePolynomial.FirstOrderHold(times, values)
 
-    monkeypatch.setattr(_TrialRun, "_desired_trajectory", poisoned)
+    monkeypatch.setattr(drake_backend, "command_spline", poisoned)
     failed = backend.run_trial(config, trial_specs(config, 1)[0])
     assert failed.outcome == Outcome.FAILED
     assert "diverged" in failed.reason or "Drake error" in failed.reason
     assert np.isfinite(failed.body_points_m).all()
-    monkeypatch.setattr(_TrialRun, "_desired_trajectory", original)
+    monkeypatch.setattr(drake_backend, "command_spline", original)
     assert backend.run_trial(config, trial_specs(config, 1)[0]).outcome == Outcome.TIME_LIMIT
 
 
@@ -275,3 +276,26 @@ def test_a_rule_that_fired_before_a_failure_decides_the_outcome(monkeypatch):
     assert record.outcome == Outcome.TERMINATED and record.reason == "trapped"
     assert record.time_s[-1] == pytest.approx(2.5)
     assert "solver gave up" in record.attrs["failure_after_end"]
+
+
+def test_a_halfspace_floor_holds_the_modules_where_the_slab_does():
+    # The half-space's boundary is the slab's top face, z = 0, with the same point-contact
+    # material, so a robot resting at the start of the ramp sinks into either by the same amount
+    # (SAP's near-rigid regime at 10 ms: about half a millimetre); only the contact point each
+    # geometry pair reports differs, which moves a module by a small fraction of that.
+    config = config_of(cycles=0.15, termination=[{"kind": "time_limit"}])
+    trial = trial_specs(config, 1)[0]
+    heights = {}
+    for shape in ("slab", "halfspace"):
+        backend = DrakeBackend(FAST.model_copy(update={"floor_shape": shape}))
+        heights[shape] = backend.run_trial(config, trial).body_points_m[-1, :, 2]
+        inspector = backend.scene(config, config.layout()).scene_graph.model_inspector()
+        floor = next(g for g in inspector.GetAllGeometryIds() if inspector.GetName(g) == "floor")
+        assert (
+            type(inspector.GetShape(floor)).__name__
+            == {"slab": "Box", "halfspace": "HalfSpace"}[shape]
+        )
+    resting_m = 0.5 * config.scenario.robot.module_height_m
+    sink_m = resting_m - heights["slab"]
+    assert (sink_m > 0).all() and (sink_m < 1e-3).all()
+    assert heights["halfspace"] == pytest.approx(heights["slab"], abs=0.1 * sink_m.max())

@@ -140,6 +140,29 @@ def screening_horizon_s(config: Configuration) -> float | None:
     return horizon
 
 
+def command_spline(prepared: PreparedTrial, time_step_s: float) -> Any:
+    """The servos' target q*(t + dt) as a cubic Hermite spline (its derivative gives v*).
+
+    The implicit PD of the step from t_n to t_{n+1} acts on the end-of-step state, so it is
+    given the command for t_{n+1}. Knots every COMMAND_KNOT_S, and at the ends of the
+    amplitude ramps (where the command's second derivative jumps), carry the exact command
+    and its rate; in between the spline's error is about (omega h)^4 A / 384, below 1e-6 rad
+    for the 0.5 Hz serpenoid, and it is far cheaper to build than a knot per step.
+    """
+    from pydrake.trajectories import PiecewisePolynomial
+
+    dt_s, end_s = time_step_s, prepared.duration_s
+    knot_s = dt_s * max(1, round(COMMAND_KNOT_S / dt_s))
+    knots_s = knot_s * np.arange(int(math.ceil((end_s + 2 * dt_s) / knot_s)) + 1)
+    ends_s = ramp_ends_s(prepared.config, prepared.start_ramp_cycles)
+    kinks_s = np.array([r - dt_s for r in ends_s if 0 < r - dt_s < knots_s[-1]])
+    if kinks_s.size:
+        near = np.abs(knots_s[:, None] - kinks_s[None, :]).min(axis=1) < 1e-6
+        knots_s = np.union1d(knots_s[~near], kinks_s)
+    q, v = prepared.command(knots_s + dt_s)
+    return PiecewisePolynomial.CubicHermite(knots_s, q.T, v.T)
+
+
 class _TrialRun:
     """One running trial: the simulator, the per-step buffers, the record.
 
@@ -168,27 +191,6 @@ class _TrialRun:
         self.step_actuation = np.zeros((n, robot.n_joints))
         self.step_commanded, _ = prepared.command(self.step_s)
         self.n_logged = 0  # steps copied from the logs
-
-    def _desired_trajectory(self) -> Any:
-        """The servos' target q*(t + dt) as a cubic Hermite spline (its derivative gives v*).
-
-        The implicit PD of the step from t_n to t_{n+1} acts on the end-of-step state, so it is
-        given the command for t_{n+1}. Knots every COMMAND_KNOT_S, and at the ends of the
-        amplitude ramps (where the command's second derivative jumps), carry the exact command
-        and its rate; in between the spline's error is about (omega h)^4 A / 384, below 1e-6 rad
-        for the 0.5 Hz serpenoid, and it is far cheaper to build than a knot per step.
-        """
-        from pydrake.trajectories import PiecewisePolynomial
-
-        knot_s = self.dt_s * max(1, round(COMMAND_KNOT_S / self.dt_s))
-        knots_s = knot_s * np.arange(int(math.ceil((self.end_s + 2 * self.dt_s) / knot_s)) + 1)
-        ends_s = ramp_ends_s(self.config, self.prepared.start_ramp_cycles)
-        kinks_s = np.array([r - self.dt_s for r in ends_s if 0 < r - self.dt_s < knots_s[-1]])
-        if kinks_s.size:
-            near = np.abs(knots_s[:, None] - kinks_s[None, :]).min(axis=1) < 1e-6
-            knots_s = np.union1d(knots_s[~near], kinks_s)
-        q, v = self.prepared.command(knots_s + self.dt_s)
-        return PiecewisePolynomial.CubicHermite(knots_s, q.T, v.T)
 
     def _initial_context(self) -> Any:
         from undulate.backends.drake.scene import translation
@@ -313,7 +315,7 @@ class _TrialRun:
         """Advance chunk by chunk until a rule fires, the time is up, or the simulation fails."""
         from pydrake.systems.analysis import Simulator
 
-        self.scene.desired_source.UpdateTrajectory(self._desired_trajectory())
+        self.scene.desired_source.UpdateTrajectory(command_spline(self.prepared, self.dt_s))
         context = self._initial_context()
         simulator = Simulator(self.scene.diagram, context)
         if self.options.visualize:

@@ -38,6 +38,12 @@ class DrakeOptions(MultibodyStartOptions):
         description="hydroelastic: module-boulder contact by pressure fields, floor and walls by "
         "point contact (Drake's hydroelastic_with_fallback); point: point contact everywhere",
     )
+    floor_shape: Literal["slab", "halfspace"] = Field(
+        "slab",
+        description="the floor's collision geometry: the scene's slab box (default), or a "
+        "HalfSpace on the world body with the same top face z = 0 and friction, cheaper per "
+        "step (docs/physics/drake.md, section 14)",
+    )
     hydroelastic_floor_and_walls: bool = Field(
         False, description="also give the floor and walls hydroelastic properties (slower)"
     )

@@ -7,7 +7,7 @@ MultibodyPlant. What is Drake's own lives in one named place each:
   `_proximity` (each geometry's contact material and pressure field), `pair_friction_settings`
   (Drake's rule for combining two coefficients);
 - the servos: `_add_servo` (one in-plant PD actuator per hinge, with its effort limit);
-- the floor: `_add_floor` (a slab, not a half-space; see there).
+- the floor: `_add_floor` (the slab, or a half-space by option; see there).
 Every number has its reason in docs/physics/drake.md.
 
 pydrake is imported inside the functions, so importing this module costs nothing.
@@ -158,17 +158,25 @@ def _add_servo(plant: Any, joint: Any, hinge: Hinge, options: DrakeOptions) -> A
     return actuator
 
 
-def _add_floor(plant: Any, floor: Geometry, props: Any, visual: bool) -> None:
-    """The floor: a box slab whose top face is z = 0.
+def _add_floor(plant: Any, floor: Geometry, props: Any, visual: bool, shape: str) -> None:
+    """The floor: the description's slab box, or a HalfSpace with the same top face z = 0.
 
-    A world-anchored HalfSpace runs too (docs/physics/drake.md: Drake issue #19263 concerns a
-    half-space on a moving body) and is cheaper; the slab is kept until the sweeps validate
-    the change.
+    A HalfSpace registered on the world body is anchored and never moved, so Drake issue
+    #19263 (a half-space on a moving body) does not apply (docs/physics/drake.md, section 10).
+    Its contact with a module is the same point contact with normal +z as the slab's top face
+    gives; it reaches beyond the slab's overhang, where no trial goes before a rule ends it.
+    The view draws the slab either way.
     """
-    from pydrake.geometry import Box, Rgba
+    from pydrake.geometry import Box, HalfSpace, Rgba
+    from pydrake.math import RigidTransform
 
     pose, box = translation(floor.center_m), Box(*floor.size_m)
-    plant.RegisterCollisionGeometry(plant.world_body(), pose, box, floor.name, props)
+    if shape == "halfspace":
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), RigidTransform(), HalfSpace(), floor.name, props
+        )
+    else:
+        plant.RegisterCollisionGeometry(plant.world_body(), pose, box, floor.name, props)
     if visual:
         plant.RegisterVisualGeometry(
             plant.world_body(), pose, box, f"{floor.name}_visual", Rgba(0.9, 0.9, 0.9, 1.0).rgba
@@ -243,6 +251,7 @@ def build_scene(
         scene.floor,
         _proximity(options, mu_terrain[scene.floor.name], roles["floor"]),
         visual,
+        options.floor_shape,
     )
     for wall in scene.walls:
         pose, box = translation(wall.center_m), Box(*wall.size_m)
