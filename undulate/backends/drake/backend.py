@@ -191,6 +191,7 @@ class _TrialRun:
         self.step_actuation = np.zeros((n, robot.n_joints))
         self.step_commanded, _ = prepared.command(self.step_s)
         self.n_logged = 0  # steps copied from the logs
+        self.n_screened = 0  # logged steps already found finite and inside the scene
 
     def _initial_context(self) -> Any:
         from undulate.backends.drake.scene import translation
@@ -231,13 +232,17 @@ class _TrialRun:
         """The first logged step whose state is not finite or has left the scene, if any.
 
         A diverging solve can produce huge but finite numbers for a few steps before it throws;
-        a module more than SCENE_BOUND_M from the origin is such a state, not physics.
+        a module more than SCENE_BOUND_M from the origin is such a state, not physics. Only
+        the steps logged since the last call are looked at: the earlier ones were good.
         """
-        points = self.step_points[: self.n_logged]
+        points = self.step_points[self.n_screened : self.n_logged]
         bad = ~(
             np.isfinite(points).all(axis=(1, 2)) & (np.abs(points) < SCENE_BOUND_M).all(axis=(1, 2))
         )
-        return int(np.flatnonzero(bad)[0]) if bad.any() else None
+        if bad.any():
+            return self.n_screened + int(np.flatnonzero(bad)[0])
+        self.n_screened = self.n_logged
+        return None
 
     def _screen(self) -> bool:
         """Whether a rule fires on the recent per-step record."""
