@@ -113,9 +113,9 @@ GOLDEN = ROOT / "scenarios" / "aa_golden.yaml"
             "(got terrain.beta: 1, terrain.perturbing_top_height_d: 2)",
         ),
         (["sweep.axes.0.values=[.nan]"], "(terrain.perturbing_top_height_d=nan)"),
-        (["recording.rate_Hz=1e12"], "the plan cannot fit: 64 trials (4 configuration(s))"),
+        (["recording.rate_Hz=1e12"], "the plan cannot fit: 48 trials (3 configuration(s))"),
         (["gait.cycles=1000000000"], "× 1,000,000,000,001 samples"),
-        (["trials.count=1000000000"], "4,000,000,000 trials"),
+        (["trials.count=1000000000"], "3,000,000,000 trials"),
     ],
 )
 def test_validate_checks_every_sweep_point_and_the_size_as_run_does(tmp_path, overrides, fragment):
