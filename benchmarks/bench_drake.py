@@ -14,11 +14,13 @@ the settings docs/physics/drake.md compares: the paper's 10 ms step (four to fiv
 not converged), 5 ms and 20 ms steps, mesh resolution, hydroelastic floor and walls, contact
 approximation.
 
-The project/bare table puts the project's trial beside a bare pydrake diagram of the same scene
-(benchmarks/drake_bare.py: same robot, servos, step, contact and boulders; a C++ `Sine` command,
-no loggers, one `AdvanceTo` per cycle) with CPU seconds per 20 s trial (the machine is shared,
-so CPU time is the fairer clock), real-time factors and the ratio, then a cProfile of one
-project trial. `--costs` times each contact choice on the bare diagram.
+The project/bare table climbs from a bare pydrake diagram of the same scene
+(benchmarks/drake_bare.py: same robot, servos, step, contact, boulders and start; a C++ `Sine`
+command, no loggers, one `AdvanceTo` per cycle) to the project's trial one change at a time
+(LADDER), in interleaved rounds, with CPU seconds per 20 s trial (the machine is shared, so CPU
+time is the fairer clock), ratios to the bare diagram within each round and real-time factors,
+and prints the project/bare ratio; then a cProfile of one project trial. `--costs` times each
+contact choice on the bare diagram.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 # 0.65 (localized, every trial terminates within a few periods), all points of the strict
 # convergence test (docs/physics/drake.md, section 12). h/d = 0.3 and 1.0 are left out of the
 # default because on Drake each costs more than these three together (0.3 runs every trial its
-# full 20 s over the caps; at h = d a step costs about eight times one at h = 0;
+# full 20 s over the caps; at h = d a step costs about four times one at h = 0;
 # docs/physics/drake.md, section 14). `--trials 1000` is the paper's scale, and
 # `sweep.axes.0.values=[0,0.3,0.5,0.65,0.8,1]` the full sweep.
 name: aa_golden
