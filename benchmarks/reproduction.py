@@ -49,11 +49,11 @@ RFT_POINTS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95
 #: h/d for the boulders: 0.1 steps, 0.05 over the transition (P(termination) crosses 1/2 at
 #: about 0.45 in MuJoCo and 0.6 in Drake, docs/validation.md).
 BOULDER_POINTS = (0.0, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 0.9, 1.0)
-#: Drake's points: its transition, in 0.05 steps. Away from it a Drake trial is expensive (a
-#: full 20 s record at h/d <= 0.3; at h/d >= 0.8 the robot wedges against many boulders at once,
-#: several times the contact work per step), and the ballistic and the deep localized ends are
-#: the main job's (h/d = 0 and 0.65, docs/physics/drake.md section 14).
-DRAKE_POINTS = (0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
+#: Drake's points: its transition, in 0.05 steps (P(termination) crosses 1/2 near h/d = 0.43).
+#: Away from it a Drake trial is expensive (a full 20 s record at h/d <= 0.3; at h/d >= 0.8
+#: the robot wedges against many boulders at once, several times the contact work per step),
+#: and the ballistic and deep localized ends are the main job's (h/d = 0 and 0.65).
+DRAKE_POINTS = (0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
 #: The typical trials drawn in the curve figures: the paper's Fig. 2A/3A (h/d = 0, 0.5, 0.65, 1)
 #: and Fig. 4C/6A (Gamma/Delta = 0, 0.5, 1).
 #: The multibody backends' default straight-start ramp [gait cycles] (undulate/sim/start.py).
