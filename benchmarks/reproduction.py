@@ -49,11 +49,6 @@ RFT_POINTS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95
 #: h/d for the boulders: 0.1 steps, 0.05 over the transition (P(termination) crosses 1/2 at
 #: about 0.45 in MuJoCo and 0.6 in Drake, docs/validation.md).
 BOULDER_POINTS = (0.0, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 0.9, 1.0)
-#: Drake's points: its transition, in 0.05 steps (P(termination) crosses 1/2 near h/d = 0.43).
-#: Away from it a Drake trial is expensive (a full 20 s record at h/d <= 0.3; at h/d >= 0.8
-#: the robot wedges against many boulders at once, several times the contact work per step),
-#: and the ballistic and deep localized ends are the main job's (h/d = 0 and 0.65).
-DRAKE_POINTS = (0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
 #: The typical trials drawn in the curve figures: the paper's Fig. 2A/3A (h/d = 0, 0.5, 0.65, 1)
 #: and Fig. 4C/6A (Gamma/Delta = 0, 0.5, 1).
 #: The multibody backends' default straight-start ramp [gait cycles] (undulate/sim/start.py).
@@ -142,14 +137,13 @@ def plan(points: int | None = None) -> list[PlannedRun]:
         ),
     ]
     for backend in ("mujoco", "drake"):
-        boulder_points = DRAKE_POINTS if backend == "drake" else BOULDER_POINTS
         runs += [
             PlannedRun(
                 f"aa_golden_{backend}",
                 backend,
                 "aa_golden.yaml",
                 0,
-                cut(boulder_points),
+                cut(BOULDER_POINTS),
                 BOULDER_CURVES,
                 "2A-C, 3A-B, 5B (golden)",
             ),
@@ -158,7 +152,7 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 backend,
                 "aa_golden_torque.yaml",
                 0,
-                cut(boulder_points),
+                cut(BOULDER_POINTS),
                 BOULDER_CURVES,
                 "6D (with P(termination) from the aa_golden run)",
                 termination_from=f"aa_golden_{backend}",
@@ -168,7 +162,7 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 backend,
                 "aa_fig5_family.yaml",
                 1,
-                cut(boulder_points),
+                cut(BOULDER_POINTS),
                 BOULDER_CURVES,
                 "5B",
                 family=True,
