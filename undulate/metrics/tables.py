@@ -393,19 +393,7 @@ def _trial_rows_together(
         values["max_X_lambda"] = float(maxima[k])
         if distance.duration_periods > 0:
             values["mean_speed_lambda_per_period"] = values["D_lambda"] / distance.duration_periods
-        mine = None if traps is None else traps[k]
-        events = backward_events_on_grid(grid, x_grid[k], BACKWARD_THRESHOLD_LAMBDA, mine or [])
-        values["n_backward_events"] = len(events)
-        values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
-        if mine is not None:
-            values["n_trap_episodes"] = len(mine)
-            values["trapped_duration_periods"] = float(sum(e.duration_periods for e in mine))
-            if mine:
-                longest = max(mine, key=lambda e: e.duration_periods)
-                values["longest_trap_periods"] = longest.duration_periods
-                values["longest_trap_position_lambda"] = longest.position_lambda
-            else:
-                values["longest_trap_periods"] = 0.0
+        _record_motion_events(values, grid, x_grid[k], None if traps is None else traps[k])
     traces = _traces(t_periods, x_lambda, [t.outcome for t in trajectories])
 
     # the head-torque spectrum (paper Fig. 6B-D)
@@ -500,19 +488,31 @@ def _travel_columns(
     traps = row.attempt(
         "trapping", lambda: trapping_on_grid(grid, x_grid, TRAP_WINDOW_PERIODS, TRAP_BAND_LAMBDA)
     )
+    _record_motion_events(values, grid, x_grid, traps)
+    return trace_from_positions(t, x, trajectory.outcome)
+
+
+def _record_motion_events(
+    values: dict[str, Any], grid: FloatArray, x_grid: FloatArray, traps: list[Episode] | None
+) -> None:
+    """A trial's backward events and trap episodes (paper Fig. 2A) into its row's values.
+
+    `traps` is None where trapping is undefined: the trap columns stay empty, and backward
+    events are counted without trap episodes to leave out.
+    """
     events = backward_events_on_grid(grid, x_grid, BACKWARD_THRESHOLD_LAMBDA, traps or [])
     values["n_backward_events"] = len(events)
     values["backward_duration_periods"] = float(sum(e.duration_periods for e in events))
-    if traps is not None:
-        values["n_trap_episodes"] = len(traps)
-        values["trapped_duration_periods"] = float(sum(e.duration_periods for e in traps))
-        if traps:
-            longest = max(traps, key=lambda e: e.duration_periods)
-            values["longest_trap_periods"] = longest.duration_periods
-            values["longest_trap_position_lambda"] = longest.position_lambda
-        else:
-            values["longest_trap_periods"] = 0.0
-    return trace_from_positions(t, x, trajectory.outcome)
+    if traps is None:
+        return
+    values["n_trap_episodes"] = len(traps)
+    values["trapped_duration_periods"] = float(sum(e.duration_periods for e in traps))
+    if traps:
+        longest = max(traps, key=lambda e: e.duration_periods)
+        values["longest_trap_periods"] = longest.duration_periods
+        values["longest_trap_position_lambda"] = longest.position_lambda
+    else:
+        values["longest_trap_periods"] = 0.0
 
 
 def _plugin_columns(name: str, plugin: Plugin, trajectory: Trajectory, row: _Row) -> None:
