@@ -3,10 +3,12 @@
 The same robot (ten box modules of the scenario's size and mass, yaw hinges halfway between the
 centers, in-plant PD servos with the scenario's gains, the option's torque limit, rotor inertia
 and joint damping), the same channel (floor slab or HalfSpace, 0.5 m wall boxes, the layout's
-boulder spheres), the same contact properties and friction pairing, the same step. What it
+boulder spheres), the same contact properties (the backend's own `proximity_properties`, so
+the two cannot drift apart) and friction pairing, the same step. What it
 leaves out is everything the project adds around Drake: the command is Drake's C++ `Sine`
 source (no start ramp, no spline), nothing is logged, and a trial is one `AdvanceTo` per gait
-cycle. Only the layout and the gait's phases are read from the project, before the clock starts.
+cycle. Besides the contact properties, only the layout and the gait's phases are read from the
+project, before the clock starts.
 
 Variants for the cost study (docs/physics/drake.md, sections 10 and 11): `floor="halfspace"`,
 `module_shape="corner_spheres"` (eight spheres at each module's corners instead of a box),
@@ -24,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from undulate.backends.drake.options import DrakeOptions
+from undulate.backends.drake.scene import proximity_properties
 from undulate.scenario.configuration import Configuration
 from undulate.terrain.layout import TerrainLayout
 
@@ -34,34 +37,6 @@ class BareScene:
     plant: Any
     head_body: Any
     period_s: float
-
-
-def _props(
-    options: DrakeOptions, friction: float, hydro: str | None, hint_m: float | None = None
-) -> Any:
-    from pydrake.geometry import (
-        AddCompliantHydroelasticProperties,
-        AddContactMaterial,
-        AddRigidHydroelasticProperties,
-        ProximityProperties,
-    )
-    from pydrake.multibody.plant import CoulombFriction
-
-    props = ProximityProperties()
-    AddContactMaterial(
-        dissipation=options.hunt_crossley_dissipation_s_per_m,
-        point_stiffness=options.point_stiffness_N_per_m,
-        friction=CoulombFriction(friction, friction),
-        properties=props,
-    )
-    props.AddProperty("material", "relaxation_time", options.relaxation_time_s)
-    if hydro == "rigid":
-        AddRigidHydroelasticProperties(hint_m if hint_m is not None else 1.0, props)
-    elif hydro == "compliant":
-        AddCompliantHydroelasticProperties(
-            hint_m if hint_m is not None else 1.0, options.hydroelastic_modulus_Pa, props
-        )
-    return props
 
 
 def trial_phase_rad(config: Configuration, options: DrakeOptions) -> float:
@@ -153,7 +128,7 @@ def build_bare(
 
     size = (robot.module_length_m, robot.module_width_m, robot.module_height_m)
     inertia = SpatialInertia.SolidBoxWithMass(robot.module_mass_kg, *size)
-    module_props = _props(options, mu_r, module_role)
+    module_props = proximity_properties(options, mu_r, module_role)
     corner_radius_m = 0.25 * robot.module_width_m
     bodies = []
     for m in range(robot.n_modules):
@@ -173,7 +148,7 @@ def build_bare(
                     RigidTransform(signs * half),
                     Sphere(corner_radius_m),
                     f"c{m}_{k}",
-                    _props(options, mu_r, module_role, corner_radius_m),
+                    proximity_properties(options, mu_r, module_role, corner_radius_m),
                 )
         bodies.append(body)
     gains = PdControllerGains(p=controller.kp_Nm_per_rad, d=controller.kd_Nm_s_per_rad)
@@ -200,7 +175,7 @@ def build_bare(
 
     world = plant.world_body()
     if collision:
-        floor_props = _props(options, pair(layout.floor_friction), surround_role)
+        floor_props = proximity_properties(options, pair(layout.floor_friction), surround_role)
         if floor == "halfspace":
             plant.RegisterCollisionGeometry(
                 world, RigidTransform(), HalfSpace(), "floor", floor_props
@@ -213,7 +188,7 @@ def build_bare(
                 "floor",
                 floor_props,
             )
-        wall_props = _props(options, pair(layout.wall_friction), surround_role)
+        wall_props = proximity_properties(options, pair(layout.wall_friction), surround_role)
         for side, sign in (("l", 1.0), ("r", -1.0)):
             plant.RegisterCollisionGeometry(
                 world,
@@ -228,7 +203,7 @@ def build_bare(
                 f"wall_{side}",
                 wall_props,
             )
-        boulder_props = _props(
+        boulder_props = proximity_properties(
             options, pair(layout.boulder_friction), boulder_role, options.boulder_resolution_hint_m
         )
         for i, (center, radius) in enumerate(

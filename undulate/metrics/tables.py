@@ -246,15 +246,7 @@ def _trial_row(
     if duration_s is not None:
         duration_s = max(duration_s - transient_s, 0.0)  # the protocol after the transient
 
-    for column, channel in (
-        ("gait_frequency_Hz", "joint_angles_rad"),
-        ("commanded_frequency_Hz", "commanded_angles_rad"),
-    ):
-        angles = getattr(trajectory, channel)
-        if angles is None:
-            row.undefined_because(column, f"no {channel} channel")
-            continue
-        values[column] = row.attempt(column, functools.partial(gait_frequency_Hz, time_s, angles))
+    _gait_frequency_columns(row, time_s, trajectory)
 
     trace = _travel_columns(measured, row, period, duration_s)
     if trace is None and measured.n_samples == 1 and math.isfinite(values["D_m"]):
@@ -348,17 +340,7 @@ def _trial_rows_together(
             duration_periods=duration_periods,
             n_completed_periods=math.floor(duration_periods + 1e-9),
         )
-        for column, channel in (
-            ("gait_frequency_Hz", "joint_angles_rad"),
-            ("commanded_frequency_Hz", "commanded_angles_rad"),
-        ):
-            angles = getattr(trajectory, channel)
-            if angles is None:
-                row.undefined_because(column, f"no {channel} channel")
-                continue
-            row.values[column] = row.attempt(
-                column, functools.partial(gait_frequency_Hz, trajectory.time_s, angles)
-            )
+        _gait_frequency_columns(row, trajectory.time_s, trajectory)
 
     # travel (paper Fig. 2B): D, and X(t) in wavelengths from the first sample
     x_lambda = (x_m - x_m[:, :1]) / float(first.wavelength_m)
@@ -490,6 +472,21 @@ def _travel_columns(
     )
     _record_motion_events(values, grid, x_grid, traps)
     return trace_from_positions(t, x, trajectory.outcome)
+
+
+def _gait_frequency_columns(row: _Row, time_s: FloatArray, trajectory: Trajectory) -> None:
+    """Measured and commanded gait frequency from the joint-angle channels, where present."""
+    for column, channel in (
+        ("gait_frequency_Hz", "joint_angles_rad"),
+        ("commanded_frequency_Hz", "commanded_angles_rad"),
+    ):
+        angles = getattr(trajectory, channel)
+        if angles is None:
+            row.undefined_because(column, f"no {channel} channel")
+            continue
+        row.values[column] = row.attempt(
+            column, functools.partial(gait_frequency_Hz, time_s, angles)
+        )
 
 
 def _record_motion_events(

@@ -4,8 +4,9 @@ Nothing about the robot or the channel is decided here: `undulate.sim.scene.desc
 gives the modules, hinges, servos, floor, walls and boulders, and this module turns them into a
 MultibodyPlant. What is Drake's own lives in one named place each:
 - contact: `plant_config` (the plant's contact model and solver), `_hydro_roles` and
-  `_proximity` (each geometry's contact material and pressure field), `pair_friction_settings`
-  (Drake's rule for combining two coefficients);
+  `proximity_properties` (each geometry's contact material and pressure field; the bare
+  benchmark diagram uses it too), `pair_friction_settings` (Drake's rule for combining two
+  coefficients);
 - the servos: `_add_servo` (one in-plant PD actuator per hinge, with its effort limit);
 - the floor: `_add_floor` (the slab, or a half-space by option; see there).
 Every number has its reason in docs/physics/drake.md.
@@ -76,7 +77,7 @@ def pair_friction_settings(scene: SceneDescription) -> tuple[float, dict[str, fl
     }
 
 
-def _proximity(
+def proximity_properties(
     options: DrakeOptions,
     friction: float,
     hydroelastic: str | None,
@@ -206,7 +207,7 @@ def build_scene(
     # The robot: module 0 is the head and the free body; joint m hinges module m to module m-1.
     instance = plant.AddModelInstance("robot")
     # A compliant box's pressure field is built on Drake's fixed box mesh; no resolution needed.
-    module_props = _proximity(options, mu_robot, roles["module"])
+    module_props = proximity_properties(options, mu_robot, roles["module"])
     bodies = []
     for m, module in enumerate(scene.bodies):
         # Drake's solid box is the description's inertia (ModuleBody.inertia_kg_m2).
@@ -249,13 +250,13 @@ def build_scene(
     _add_floor(
         plant,
         scene.floor,
-        _proximity(options, mu_terrain[scene.floor.name], roles["floor"]),
+        proximity_properties(options, mu_terrain[scene.floor.name], roles["floor"]),
         visual,
         options.floor_shape,
     )
     for wall in scene.walls:
         pose, box = translation(wall.center_m), Box(*wall.size_m)
-        wall_props = _proximity(options, mu_terrain[wall.name], roles["wall"])
+        wall_props = proximity_properties(options, mu_terrain[wall.name], roles["wall"])
         plant.RegisterCollisionGeometry(world, pose, box, wall.name, wall_props)
         if visual:
             plant.RegisterVisualGeometry(
@@ -263,7 +264,7 @@ def build_scene(
             )
     for boulder in scene.boulders:
         pose, sphere = translation(boulder.center_m), Sphere(boulder.size_m[0])
-        boulder_props = _proximity(
+        boulder_props = proximity_properties(
             options, mu_terrain[boulder.name], roles["boulder"], options.boulder_resolution_hint_m
         )
         plant.RegisterCollisionGeometry(world, pose, sphere, boulder.name, boulder_props)
