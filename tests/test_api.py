@@ -53,6 +53,8 @@ def assert_same_runs(a, b):
 class FakeMetrics:
     """Stands in for undulate.metrics: records what the run hands it, writes small tables."""
 
+    TABLES_VERSION = 1
+
     def __init__(self):
         self.calls = []
 

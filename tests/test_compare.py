@@ -13,7 +13,7 @@ from undulate import api
 from undulate.backends.base import Backend, finish_trajectory
 from undulate.compare import compare_runs, write_comparison
 from undulate.gait.kinematics import chain_points_m
-from undulate.metrics import build_tables
+from undulate.metrics import TABLES_VERSION, build_tables
 from undulate.scenario import initial_conditions, trial_specs, validate_scenario
 from undulate.store import RunStore, write_tables
 from undulate.trajectory import Outcome, Trajectory
@@ -87,7 +87,7 @@ def run_in_process(scenario, backend, run_dir):
         (c, store.trajectories(c.index)) for c in store.configurations
     )
     write_tables(per_trial, per_config, run_dir)
-    store.mark_tables_written()
+    store.mark_tables_written(TABLES_VERSION)
     store.close()
     return run_dir
 

@@ -496,9 +496,11 @@ def _write_tables(store: RunStore, built: dict[int, _ConfigTables] | None = None
     from undulate.results import metrics_module
     from undulate.store.tables import write_tables
 
-    if not store.completed() or store.tables_current:
+    if not store.completed():
         return
     metrics = metrics_module()
+    if store.tables_current(None if metrics is None else metrics.TABLES_VERSION):
+        return
     if metrics is None:
         warnings.warn(
             "undulate.metrics is not available: per_trial.csv and per_config.csv were not written "
@@ -518,7 +520,7 @@ def _write_tables(store: RunStore, built: dict[int, _ConfigTables] | None = None
         parts.append(metrics.build_tables((c, store.trajectories(c.index)) for c in fresh))
     per_trial, per_config = parts[0] if len(parts) == 1 else _merged_tables(parts)
     write_tables(per_trial, per_config, store.run_dir)
-    store.mark_tables_written()
+    store.mark_tables_written(metrics.TABLES_VERSION)
 
 
 def summary_tables(per_config: pd.DataFrame, title: str) -> list[TextTable]:

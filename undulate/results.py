@@ -166,14 +166,15 @@ class RunResults:
         import pandas as pd
 
         metrics = metrics_module()
-        problem = tables_problem(self.run_dir, self._tables_mark, self.n_stored)
+        version = None if metrics is None else metrics.TABLES_VERSION
+        problem = tables_problem(self.run_dir, self._tables_mark, self.n_stored, version)
         if problem is None:
             if metrics is not None:
                 per_trial, per_config = read_tables(self.run_dir)
                 return per_trial, per_config
             paths = [self.run_dir / name for name in TABLE_FILES]
             return pd.read_csv(paths[0]), pd.read_csv(paths[1])
-        if "damaged" in problem:
+        if "damaged" in problem or "version" in problem:
             warnings.warn(
                 f"{self.run_dir}: {problem}; the tables are rebuilt from the shards "
                 f"(`undulate resume {self.run_dir}` writes them again)",

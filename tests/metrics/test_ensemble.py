@@ -68,6 +68,24 @@ def test_terminated_trials_stay_where_they_localized_and_exited_ones_leave():
     assert curve.msd_lambda2[at[6.0]] == pytest.approx((6.0**2 + 3.0**2) / 2)  # held at X = 3
 
 
+def test_a_terminated_record_ending_in_nan_samples_is_held_and_keeps_the_window():
+    """Most trials localize at once; one record's last samples are NaN (the engine stopped)."""
+    t_full, t_short = times(10), times(0.6)
+    nan_tail = np.where(t_short > t_short[-1] - 0.3, np.nan, 0.5 * t_short / PERIOD_S)
+    trials = [trajectory(t_full, 0.1 * np.sin(np.pi * t_full / PERIOD_S))] + [
+        trajectory(t_short, nan_tail if i == 0 else 0 * t_short, outcome=Outcome.TERMINATED)
+        for i in range(5)
+    ]
+    curve = msd_curve(trials, duration_periods=10.0)
+    assert np.all(curve.n_trials == 6)  # nobody leaves: the NaN tail is held, not dropped
+    held = nan_tail[np.isfinite(nan_tail)][-1]  # the NaN-tailed record's last finite X
+    late = np.flatnonzero(curve.t_periods >= 1.0)
+    np.testing.assert_allclose(curve.x2_lambda2[1, late], held**2, rtol=1e-9)
+    fit = curve.fit()
+    assert (fit.start_periods, fit.end_periods) == (5.0, 10.0)
+    assert abs(fit.exponent) < 0.1  # a localized ensemble
+
+
 def test_fit_window_ends_at_the_first_exit():
     t_full, t_short = times(10), times(4)
     trials = [trajectory(t_full, t_full / PERIOD_S)] + [

@@ -117,7 +117,7 @@ def write_run(
 
     `make` None runs `backend` itself (one process, no executor).
     """
-    from undulate.metrics import build_tables
+    from undulate.metrics import TABLES_VERSION, build_tables
     from undulate.results import load_run
     from undulate.store import RunStore, write_tables
 
@@ -136,7 +136,7 @@ def write_run(
             store.write_shard(config.index, trajectories, attached)
         results = load_run(run_dir)
         write_tables(*build_tables(results.groups()), run_dir)
-        store.mark_tables_written()
+        store.mark_tables_written(TABLES_VERSION)
     return run_dir
 
 

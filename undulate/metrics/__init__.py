@@ -30,6 +30,7 @@ from undulate.metrics.spectra import TorqueSpectrum, power_spectrum, torque_spec
 from undulate.metrics.tables import (
     CONFIG_COLUMNS,
     SUMMARY_COLUMNS,
+    TABLES_VERSION,
     TRIAL_COLUMNS,
     build_tables,
     configuration_metrics,
@@ -53,6 +54,7 @@ from undulate.metrics.travel import (
 __all__ = [
     "CONFIG_COLUMNS",
     "SUMMARY_COLUMNS",
+    "TABLES_VERSION",
     "TRIAL_COLUMNS",
     "Episode",
     "JointTracking",

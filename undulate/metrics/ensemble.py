@@ -207,7 +207,10 @@ def msd_curve(
     for i, trace in enumerate(traces):
         x[i, : trace.x_lambda.size] = trace.x_lambda
         if trace.outcome is Outcome.TERMINATED:
-            x[i, trace.x_lambda.size :] = trace.final_lambda
+            # held from its last finite position: a record whose final samples are NaN (the
+            # engine stopped mid-step) still localized there, and must not leave the ensemble
+            finite = np.flatnonzero(np.isfinite(trace.x_lambda))
+            x[i, finite[-1] + 1 if finite.size else 0 :] = trace.final_lambda
     counts = np.isfinite(x).sum(axis=0)
     x2 = x**2
     with np.errstate(invalid="ignore", divide="ignore"):

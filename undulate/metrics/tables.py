@@ -166,6 +166,14 @@ def metric_plugins(plugins: Mapping[str, Plugin] | None = None) -> list[tuple[st
     return found
 
 
+# The version of the metric definitions behind `build_tables`. Bump it whenever a change alters
+# what a stored run's tables would hold: the store records it with the tables it writes, and
+# tables written by another version are rebuilt from the shards, not read as if current.
+# 2: a terminated record whose last samples are NaN is held at its last finite position in the
+#    MSD (it used to leave the ensemble there, which ended the MSD fit window).
+TABLES_VERSION = 2
+
+
 def protocol_duration_s(config: Configuration) -> float:
     """How long a trial may run [s]: the shortest time-limit rule, else the gait's cycles."""
     gait_s = float(config.scenario.gait.duration_s)

@@ -238,8 +238,14 @@ def count_csv_rows(path: Path) -> int:
         return max(sum(1 for _ in csv.reader(handle)) - 1, 0)
 
 
-def tables_mark(run_dir: Path, n_stored: int, written: str) -> dict[str, Any]:
-    """The manifest's record of the tables just written: trials covered, rows and checksums."""
+def tables_mark(
+    run_dir: Path, n_stored: int, written: str, metrics_version: int | None
+) -> dict[str, Any]:
+    """The manifest's record of the tables just written.
+
+    It holds the trials covered, the version of the metric definitions that computed them, and
+    each file's rows and checksum.
+    """
     files = {}
     for name in TABLE_FILES:
         path = run_dir / name
@@ -248,13 +254,30 @@ def tables_mark(run_dir: Path, n_stored: int, written: str) -> dict[str, Any]:
             "size_bytes": path.stat().st_size,
             "sha256": sha256_file(path),
         }
-    return {"n_stored": n_stored, "written": written, "files": files}
+    return {
+        "n_stored": n_stored,
+        "written": written,
+        "metrics_version": metrics_version,
+        "files": files,
+    }
 
 
-def tables_problem(run_dir: Path, mark: dict[str, Any] | None, n_stored: int) -> str | None:
-    """Why the tables on disk cannot be used as the run's tables (None if they can)."""
+def tables_problem(
+    run_dir: Path, mark: dict[str, Any] | None, n_stored: int, metrics_version: int | None = None
+) -> str | None:
+    """Why the tables on disk cannot be used as the run's tables (None if they can).
+
+    `metrics_version` is the version of the metric definitions at hand (None: not checked, for
+    a reader without the metrics); tables computed by another version are out of date.
+    """
     if mark is None or mark.get("n_stored") != n_stored:
         return "they do not describe the trials stored now"
+    if metrics_version is not None and mark.get("metrics_version") != metrics_version:
+        written_by = mark.get("metrics_version") or 1  # marks before versioning were version 1
+        return (
+            f"they were computed by version {written_by} of the metric definitions; "
+            f"this undulate computes version {metrics_version}"
+        )
     files = mark.get("files")
     for name in TABLE_FILES:
         path = run_dir / name

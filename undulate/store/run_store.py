@@ -570,18 +570,22 @@ class RunStore:
         self.flush()
         return path
 
-    @property
-    def tables_current(self) -> bool:
+    def tables_current(self, metrics_version: int | None = None) -> bool:
         """Whether per_trial.csv and per_config.csv describe exactly the trials stored now.
 
         Tables whose size or checksum differs from the ones recorded when they were written
-        (truncated, edited) are not current, so they are rebuilt from the shards.
+        (truncated, edited), or that another version of the metric definitions computed, are
+        not current, so they are rebuilt from the shards.
         """
-        return tables_problem(self.run_dir, self._tables, len(self._stored)) is None
+        problem = tables_problem(self.run_dir, self._tables, len(self._stored), metrics_version)
+        return problem is None
 
-    def mark_tables_written(self) -> None:
-        """Record that the metrics tables describe exactly the trials stored now."""
-        self._tables = tables_mark(self.run_dir, len(self._stored), now())
+    def mark_tables_written(self, metrics_version: int | None = None) -> None:
+        """Record that the metrics tables describe exactly the trials stored now.
+
+        `metrics_version` is the version of the metric definitions that computed them.
+        """
+        self._tables = tables_mark(self.run_dir, len(self._stored), now(), metrics_version)
         self.flush(force=True)
 
     def flush(self, force: bool = False) -> None:
