@@ -107,6 +107,29 @@ def test_body_points_lie_on_the_prescribed_wave():
     assert body.amplitude_m * body.k_per_m == pytest.approx(heading, rel=1e-12)
 
 
+def test_modules_are_one_pitch_apart_in_arc_length_along_the_wave():
+    """The tabulated chain against a direct quadrature of the arc length between neighbours."""
+    config = configurations(load_scenario(SCENARIOS[0], ["trials.count=1"]))[0]
+    body, robot = RFTBackend.for_configuration(config).model(config).body, config.scenario.robot
+    time_s = np.linspace(0.0, body.period_s, 37)
+    s = body.modules_on_wave_m(time_s, 0.9, robot.link_pitch_m, robot.n_modules)  # (T, modules)
+    theta = body.omega_rad_s * time_s[:, None] + 0.9
+    # Gauss-Legendre on each gap: the integrand sqrt(1 + (b k cos(k s + theta))^2) is smooth
+    nodes, weights = np.polynomial.legendre.leggauss(40)
+    head, tail = s[:, :-1, None], s[:, 1:, None]
+    mid, half = (head + tail) / 2, (head - tail) / 2
+    slope = (
+        body.amplitude_m
+        * body.k_per_m
+        * np.cos(body.k_per_m * (mid + half * nodes) + theta[..., None])
+    )
+    gaps = half[..., 0] * (np.sqrt(1 + slope**2) @ weights)
+    # the table's linear interpolation is good to 1e-7 m; the quadrature to round-off
+    np.testing.assert_allclose(gaps, robot.link_pitch_m, atol=1e-7)
+    centered = s[:, robot.n_modules // 2 - 1 : robot.n_modules // 2 + 1].mean(axis=1)
+    assert np.max(np.abs(centered)) < 0.5 * robot.link_pitch_m  # the chain straddles s = 0
+
+
 def test_run_trial_is_one_row_of_run_trials():
     config = configurations(load_scenario(SCENARIOS[0], ["trials.count=3"]))[4]
     backend = RFTBackend.for_configuration(config)

@@ -124,21 +124,13 @@ class Undulator:
         ((n_modules - 1)/2 - j) pitch. For viewers, which draw the robot's modules at their
         true spacing; the filament of length L itself need not be as long as the chain.
         """
-        k = self.k_per_m
-        u_tab, e_tab = _arc_length_table((self.amplitude_m * k) ** 2)
-        period = e_tab[-1]
-
-        def arc(u: FloatArray) -> FloatArray:
-            turns = np.floor(u / (2.0 * math.pi))
-            return turns * period + np.interp(u - 2.0 * math.pi * turns, u_tab, e_tab)
-
-        def phase_at(e: FloatArray) -> FloatArray:
-            turns = np.floor(e / period)
-            return 2.0 * math.pi * turns + np.interp(e - turns * period, e_tab, u_tab)
-
+        table = _chain_table(self.amplitude_m, self.k_per_m, pitch_m, n_modules)
         theta = self.omega_rad_s * np.asarray(t_s, dtype=float)[:, None] + wave_phase_rad
-        sigma = ((n_modules - 1) / 2.0 - np.arange(n_modules)) * pitch_m
-        return (phase_at(arc(theta) + k * sigma) - theta) / k
+        # s_j depends on the wave's phase theta alone, with period 2 pi: read it from the table
+        where = np.mod(theta[..., 0], 2.0 * math.pi) * ((table.shape[0] - 1) / (2.0 * math.pi))
+        below = np.minimum(where.astype(np.intp), table.shape[0] - 2)
+        weight = (where - below)[..., None]
+        return table[below] * (1.0 - weight) + table[below + 1] * weight
 
     def lateral_displacement_m(self, s_m: Any, t_s: Any, wave_phase_rad: Any) -> FloatArray:
         """y(s, t) = b sin(k s + omega t + phi0) [m] (broadcasting)."""
@@ -152,6 +144,35 @@ class Undulator:
         return np.arctan(
             slope * np.cos(self.k_per_m * s_m + self.omega_rad_s * t_s + wave_phase_rad)
         )
+
+
+@functools.lru_cache(maxsize=64)
+def _chain_table(amplitude_m: float, k_per_m: float, pitch_m: float, n_modules: int) -> FloatArray:
+    """(M + 1, n_modules): the modules' body coordinates s_j at M + 1 wave phases over [0, 2 pi].
+
+    Module j sits at arc length sigma_j = ((n_modules - 1)/2 - j) pitch from the body center, so
+    its wave phase u solves E(u) - E(theta) = k sigma_j (`_arc_length_table`) and s_j = (u -
+    theta)/k. That depends on theta only, periodically: tabulated once per body, a trial reads
+    it by linear interpolation on a uniform grid instead of two searches per sample and module.
+    With 8192 intervals the interpolation error is below 1e-7 m (tests/backends/rft).
+    """
+    k = k_per_m
+    u_tab, e_tab = _arc_length_table((amplitude_m * k) ** 2)
+    period = e_tab[-1]
+
+    def arc(u: FloatArray) -> FloatArray:
+        turns = np.floor(u / (2.0 * math.pi))
+        return turns * period + np.interp(u - 2.0 * math.pi * turns, u_tab, e_tab)
+
+    def phase_at(e: FloatArray) -> FloatArray:
+        turns = np.floor(e / period)
+        return 2.0 * math.pi * turns + np.interp(e - turns * period, e_tab, u_tab)
+
+    theta = np.linspace(0.0, 2.0 * math.pi, 8193)[:, None]
+    sigma = ((n_modules - 1) / 2.0 - np.arange(n_modules)) * pitch_m
+    table = (phase_at(arc(theta) + k * sigma) - theta) / k
+    table.flags.writeable = False
+    return table
 
 
 @functools.lru_cache(maxsize=64)
