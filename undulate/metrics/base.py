@@ -97,7 +97,7 @@ def start_transient_s(trajectory: Trajectory, configured_s: float = 0.0) -> floa
     """When the start transient of a record ends [s from its first sample] (docs/metrics.md).
 
     The record's own statement, ``attrs["start_transient_s"]`` (the backend knows its start
-    protocol: the amplitude ramp of a multibody start, none for RFT), else `configured_s`, the
+    protocol: the amplitude ramp of a multibody start, RFT's settling), else `configured_s`, the
     configuration's (`configured_start_transient_s`).
     """
     stated = trajectory.attrs.get("start_transient_s")

@@ -14,6 +14,7 @@ from undulate.api import validate
 from undulate.backends.base import BackendError, get_backend
 from undulate.backends.rft import RFTBackend, integrate
 from undulate.backends.rft.mapping import boulder_calibration, landscape_for
+from undulate.metrics import trial_metrics
 from undulate.scenario import (
     ScenarioError,
     configurations,
@@ -128,6 +129,23 @@ def test_modules_are_one_pitch_apart_in_arc_length_along_the_wave():
     np.testing.assert_allclose(gaps, robot.link_pitch_m, atol=1e-7)
     centered = s[:, robot.n_modules // 2 - 1 : robot.n_modules // 2 + 1].mean(axis=1)
     assert np.max(np.abs(centered)) < 0.5 * robot.link_pitch_m  # the chain straddles s = 0
+
+
+def test_the_shipped_golden_sweep_reads_a_pure_tone_at_gamma_zero_after_the_settling():
+    """Gamma = 0: each record settles from its random start onto the locked state, then its head
+    torque is a pure tone. The metrics leave out the stated start transient (one period)."""
+    ratios = {}
+    for cycles in (1.0, 0.0):
+        scenario = load_scenario(
+            SCENARIOS[0], ["trials.count=12", f"backends.rft.start_transient_cycles={cycles}"]
+        )
+        config = configurations(scenario)[0]
+        assert config.values == {"terrain.gamma_over_delta": 0.0}
+        records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
+        assert {r.attrs["start_transient_s"] for r in records} == {cycles * config.period_s}
+        ratios[cycles] = [trial_metrics(r)["P_broad_over_P0"] for r in records]
+    np.testing.assert_allclose(ratios[1.0], 1.0, atol=1e-3)
+    assert np.mean(ratios[0.0]) > 1.2  # the whole record, settling included, is not a tone
 
 
 def test_run_trial_is_one_row_of_run_trials():

@@ -76,6 +76,14 @@ class RFTOptions(StrictModel):
         "calibrated: Gamma/Delta = k h/d with k fitted to Drake's P(termination) = 1/2 "
         "(undulate/backends/rft/boulder_map.json); height_ratio: Gamma/Delta = h/s",
     )
+    start_transient_cycles: float = Field(
+        1.0,
+        ge=0,
+        le=1000,
+        description="the start of each record that the metrics and termination rules leave out "
+        "[gait periods]: from its random start the body settles onto its locked or trapped "
+        "motion within half a period (docs/physics/rft.md); the whole record is kept",
+    )
     localization: TrappedRule = Field(
         default_factory=TrappedRule,
         description="the rule that classifies a trial as localized (attrs, not termination)",
@@ -285,8 +293,9 @@ class RFTBackend(Backend[RFTOptions]):
             "rhs": opts.rhs,
             "torque_units": f"N·m for C_L = {opts.drag_coefficient_N_s_per_m2} N·s/m² "
             "(torques are linear in C_L)",
-            # the prescribed wave runs at full amplitude from t = 0: no start ramp to leave out
-            "start_transient_s": 0.0,
+            # the prescribed wave runs at full amplitude from t = 0, but the body's motion
+            # settles from its random start over its first half period
+            "start_transient_s": opts.start_transient_cycles * model.body.period_s,
         }
 
     def _diverged(
