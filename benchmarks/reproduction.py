@@ -6,14 +6,17 @@
     python benchmarks/reproduction.py --report-only         # redraw from the finished runs
 
 Each backend x scenario is one `undulate run SCENARIO --backend B --trials N --workers W --out
-runs/reproduction/<name>` (the sweep points are overrides on the command line). A killed script
+runs/reproduction/<name>` (the sweep points are overrides on the command line); Drake's, at hours
+per point, are split: one run per point into runs/reproduction/<name>/h<h/d>, read back as one
+sweep with `undulate.combine_runs`, so that the sweep can be run a point at a time. A killed script
 resumes through the run store when it is started again: a run whose trials and tables are all
 stored is skipped, an unfinished one runs only its missing trials, and a larger trial count
 extends a finished one. After each run the script draws its figures with `undulate.viz`
 (`render_figures`, `fig5_family`) into docs/images/reproduction/<name>/, and at the end prints
 and writes the tables (markdown, docs/images/reproduction/tables.md): each run's command and wall
-time, then its per-configuration numbers with n and standard errors. Every number comes from
-the run's own per_config table (`undulate.metrics`); nothing is computed here.
+time, then its per-configuration numbers with n and standard errors; a run not stored here keeps
+its rows from the tables.md written before. Every number comes from the run's own per_config
+table (`undulate.metrics`); nothing is computed here.
 
 Points: h/d (boulders) or Gamma/Delta (RFT) from 0 to 1 in steps of 0.1, with steps of 0.05
 around each backend's transition; RFT adds 1.25 and 1.5, past its trapping onset at about 0.9,
@@ -51,12 +54,14 @@ RFT_POINTS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95
 BOULDER_POINTS = (0.0, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 0.9, 1.0)
 #: The typical trials drawn in the curve figures: the paper's Fig. 2A/3A (h/d = 0, 0.5, 0.65, 1)
 #: and Fig. 4C/6A (Gamma/Delta = 0, 0.5, 1).
+BOULDER_CURVES = (0.0, 0.5, 0.65, 1.0)
+RFT_CURVES = (0.0, 0.5, 1.0)
 #: The multibody backends' default straight-start ramp [gait cycles] (undulate/sim/start.py).
 START_RAMP_CYCLES = 1.0
 #: Fig. 5's three commensurabilities.
 BETAS = 'golden, "1/2", "2/3"'
-BOULDER_CURVES = (0.0, 0.5, 0.65, 1.0)
-RFT_CURVES = (0.0, 0.5, 1.0)
+#: The seed of the published Drake runs (trials.seed; the scenarios' own is 1).
+DRAKE_SEED = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,9 +77,14 @@ class PlannedRun:
     paper: str  # the paper figures it makes
     family: bool = False  # a beta x perturbation grid (beta is axis 0): drawn as Fig. 5
     termination_from: str | None = None  # Fig. 6D: P(termination) from this run of the plan
+    #: one run directory per point (runs/reproduction/<name>/h<point>), read back with
+    #: `undulate.combine_runs`: each part resumes on its own, so a slow engine's sweep can be
+    #: run a point at a time over several sessions or machines
+    split: bool = False
+    seed: int | None = None  # trials.seed, where it is not the scenario's
 
-    def overrides(self) -> list[str]:
-        values = ", ".join(f"{v:g}" for v in self.points)
+    def overrides(self, point: float | str | None = None) -> list[str]:
+        values = ", ".join(f"{v:g}" for v in self.points) if point is None else _shown(point)
         overrides = [f"sweep.axes.{self.sweep_axis}.values=[{values}]"]
         if self.family:
             # beta spelled alike in every row: a column mixing "golden" and numbers cannot be
@@ -84,16 +94,30 @@ class PlannedRun:
             # The straight start's ramp, stated: the metrics measure from its end only when the
             # scenario names it (a default-only section gives a transient of 0 s).
             overrides.append(f"backends.{self.backend}.start_ramp_cycles={START_RAMP_CYCLES:g}")
+        if self.seed is not None:
+            overrides.append(f"trials.seed={self.seed}")
         return overrides
 
-    def command(self, trials: int, workers: int, runs_dir: Path) -> list[str]:
+    def part_dirs(self, runs_dir: Path) -> list[Path]:
+        """The run directories that hold this run: one, or one per point if split."""
+        if not self.split:
+            return [runs_dir / self.name]
+        return [runs_dir / self.name / f"h{_shown(point)}" for point in self.points]
+
+    def command(
+        self, trials: int, workers: int, runs_dir: Path, point: float | str | None = None
+    ) -> list[str]:
+        """The `undulate run` of the whole run, or of one point's part (`point`) if split."""
         if runs_dir.is_absolute() and runs_dir.is_relative_to(ROOT):
             runs_dir = runs_dir.relative_to(ROOT)  # the command runs from the repository root
+        out = runs_dir / self.name
+        if point is not None:
+            out = out / f"h{_shown(point)}"
         return [
             "undulate",
             "run",
             str(Path("scenarios") / self.scenario),
-            *self.overrides(),
+            *self.overrides(point),
             "--backend",
             self.backend,
             "--trials",
@@ -101,9 +125,14 @@ class PlannedRun:
             "--workers",
             str(workers),
             "--out",
-            str(runs_dir / self.name),
+            str(out),
             "--no-progress",
         ]
+
+
+def _shown(point: float | str) -> str:
+    """A sweep value as the command line and the part directories spell it (0.5, not 0.50)."""
+    return point if isinstance(point, str) else f"{point:g}"
 
 
 def plan(points: int | None = None) -> list[PlannedRun]:
@@ -137,6 +166,9 @@ def plan(points: int | None = None) -> list[PlannedRun]:
         ),
     ]
     for backend in ("mujoco", "drake"):
+        # Drake's sweep is run a point at a time (hours per point at 100 trials), with the seed
+        # of the published runs (docs/reproduction.md)
+        split, seed = (True, DRAKE_SEED) if backend == "drake" else (False, None)
         runs += [
             PlannedRun(
                 f"aa_golden_{backend}",
@@ -146,6 +178,8 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 cut(BOULDER_POINTS),
                 BOULDER_CURVES,
                 "2A-C, 3A-B, 5B (golden)",
+                split=split,
+                seed=seed,
             ),
             PlannedRun(
                 f"aa_golden_torque_{backend}",
@@ -156,6 +190,8 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 BOULDER_CURVES,
                 "6D (with P(termination) from the aa_golden run)",
                 termination_from=f"aa_golden_{backend}",
+                split=split,
+                seed=seed,
             ),
             PlannedRun(
                 f"aa_fig5_family_{backend}",
@@ -193,37 +229,64 @@ def read_timings(runs_dir: Path) -> dict[str, Any]:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
-def record_timing(runs_dir: Path, name: str, command: str, wall_s: float, trials: int) -> None:
-    """Add one invocation's wall time to runs/reproduction/timings.json (resumes add up)."""
+def record_timing(
+    runs_dir: Path, name: str, command: str, wall_s: float, trials: int, shown: str | None = None
+) -> None:
+    """Add one invocation's wall time to runs/reproduction/timings.json (resumes add up).
+
+    `shown` is the command the tables give for the whole run (a split run's, with its point
+    written <h/d>); by default the invocation's own.
+    """
     timings = read_timings(runs_dir)
     entry = timings.setdefault(name, {"invocations": []})
     entry["invocations"].append({"command": command, "wall_s": round(wall_s, 1), "trials": trials})
-    entry["command"] = command
+    entry["command"] = shown or command
     entry["wall_s"] = round(sum(i["wall_s"] for i in entry["invocations"]), 1)
     (runs_dir / "timings.json").write_text(json.dumps(timings, indent=1) + "\n")
 
 
 def execute(run: PlannedRun, trials: int, workers: int, runs_dir: Path) -> bool:
-    """Run (or resume) one planned run; False if it was already finished and was skipped."""
-    run_dir = runs_dir / run.name
-    if is_finished(run_dir, trials):
-        print(f"[{run.name}] finished ({trials} trials per point): skipped", flush=True)
-        return False
-    command = run.command(trials, workers, runs_dir)
-    executable = shutil.which("undulate")
-    argv = [executable, *command[1:]] if executable else [sys.executable, "-m", "undulate.cli"]
-    if not executable:
-        argv += command[1:]
-    shown = " ".join(command)
-    print(f"[{run.name}] {shown}", flush=True)
-    wall = time.perf_counter()
-    completed = subprocess.run(argv, cwd=ROOT, check=False)
-    elapsed = time.perf_counter() - wall
-    record_timing(runs_dir, run.name, shown, elapsed, trials)
-    print(f"[{run.name}] exit {completed.returncode}, {elapsed:.1f} s wall", flush=True)
-    if completed.returncode != 0 and not is_finished(run_dir, trials):
-        raise SystemExit(f"error: {run.name}: `{shown}` exited {completed.returncode}")
-    return True
+    """Run (or resume) one planned run, part by part if split; False if all were finished."""
+    points: list[float | None] = list(run.points) if run.split else [None]
+    ran = False
+    for point, run_dir in zip(points, run.part_dirs(runs_dir), strict=True):
+        label = run.name if point is None else f"{run.name}/{run_dir.name}"
+        if is_finished(run_dir, trials):
+            print(f"[{label}] finished ({trials} trials per point): skipped", flush=True)
+            continue
+        command = run.command(trials, workers, runs_dir, point)
+        executable = shutil.which("undulate")
+        argv = [executable, *command[1:]] if executable else [sys.executable, "-m", "undulate.cli"]
+        if not executable:
+            argv += command[1:]
+        shown = " ".join(command)
+        print(f"[{label}] {shown}", flush=True)
+        wall = time.perf_counter()
+        completed = subprocess.run(argv, cwd=ROOT, check=False)
+        elapsed = time.perf_counter() - wall
+        template = (
+            None if point is None else " ".join(run.command(trials, workers, runs_dir, "<h/d>"))
+        )
+        record_timing(runs_dir, run.name, shown, elapsed, trials, template)
+        print(f"[{label}] exit {completed.returncode}, {elapsed:.1f} s wall", flush=True)
+        if completed.returncode != 0 and not is_finished(run_dir, trials):
+            raise SystemExit(f"error: {label}: `{shown}` exited {completed.returncode}")
+        ran = True
+    return ran
+
+
+def is_present(run: PlannedRun, runs_dir: Path) -> bool:
+    """Whether any of the run's directories holds a run."""
+    return any((d / "run.json").exists() for d in run.part_dirs(runs_dir))
+
+
+def load(run: PlannedRun, runs_dir: Path) -> Any:
+    """The run's results: `undulate.load`, or the combination of the parts stored so far."""
+    import undulate
+
+    if not run.split:
+        return undulate.load(runs_dir / run.name)
+    return undulate.combine_runs(d for d in run.part_dirs(runs_dir) if (d / "run.json").exists())
 
 
 # -- figures ------------------------------------------------------------------------------------
@@ -284,11 +347,10 @@ def sweep_column(run: PlannedRun) -> str:
 
 def draw(run: PlannedRun, runs_dir: Path, images_dir: Path) -> list[Path]:
     """The run's figures into images_dir/<name>/ (PNG only); returns the files."""
-    import undulate
     from undulate.viz import render_figures
     from undulate.viz.fig5_family import fig5_family
 
-    results = undulate.load(runs_dir / run.name)
+    results = load(run, runs_dir)
     out = images_dir / run.name
     out.mkdir(parents=True, exist_ok=True)
     if run.family:
@@ -299,9 +361,9 @@ def draw(run: PlannedRun, runs_dir: Path, images_dir: Path) -> list[Path]:
     column = sweep_column(run)
     source: Any = results
     if run.termination_from is not None:
-        rules_dir = runs_dir / run.termination_from
-        if (rules_dir / "run.json").exists():
-            source = _WithTermination(results, undulate.load(rules_dir), column)
+        rules = next(r for r in plan() if r.name == run.termination_from)
+        if is_present(rules, runs_dir):
+            source = _WithTermination(results, load(rules, runs_dir), column)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         produced = render_figures(
@@ -334,10 +396,7 @@ def _with_error(mean: Any, error: Any, digits: int = 3) -> str:
 
 def run_table(run: PlannedRun, runs_dir: Path) -> str:
     """The run's per-configuration numbers, with n and standard errors, as markdown."""
-    import undulate
-
-    results = undulate.load(runs_dir / run.name)
-    table = results.per_config
+    table = load(run, runs_dir).per_config
     column = sweep_column(run)
     symbol = "Γ/Δ" if run.backend == "rft" else "h/d"
     lines = [
@@ -366,33 +425,57 @@ def run_table(run: PlannedRun, runs_dir: Path) -> str:
     return "\n".join(lines)
 
 
-def tables(runs: Sequence[PlannedRun], runs_dir: Path) -> str:
-    """Each finished run's command and wall time, then its numbers, as one markdown text."""
+def _stored_sections(previous: str) -> tuple[dict[str, str], dict[str, str]]:
+    """From a tables.md written before: each run's summary row and its section, by run name."""
+    rows, sections = {}, {}
+    for line in previous.splitlines():
+        if line.startswith("| ") and not line.startswith(("| run |", "| β |")):
+            name = line[2:].split(" |", 1)[0]
+            if name.isidentifier():
+                rows[name] = line
+    for chunk in previous.split("\n## ")[1:]:
+        sections[chunk.split(" ", 1)[0]] = "## " + chunk.rstrip("\n")
+    return rows, sections
+
+
+def tables(runs: Sequence[PlannedRun], runs_dir: Path, previous: str = "") -> str:
+    """Each finished run's command and wall time, then its numbers, as one markdown text.
+
+    A run that is not in `runs_dir` keeps its row and section from `previous` (the tables.md
+    written before), so redrawing one backend's runs on a machine that holds only those loses
+    none of the others' published numbers.
+    """
     timings = read_timings(runs_dir)
+    old_rows, old_sections = _stored_sections(previous)
     parts = [
         "# Reproduction tables",
         "",
         "Written by `python benchmarks/reproduction.py`; SE is the standard error of the mean "
         "(s/sqrt(n)); b's is the jackknife's; P_broad/P_0 pooled is <P_broad>/<P_0> with its "
-        "delta-method SE (docs/metrics.md).",
+        "delta-method SE (docs/metrics.md). A split run is one run directory per point "
+        "(`<h/d>` in its command), read with `undulate.combine_runs`.",
         "",
         "| run | paper figures | trials per point | wall [s] | command |",
         "|---|---|---|---|---|",
     ]
-    present = [r for r in runs if (runs_dir / r.name / "run.json").exists()]
-    import undulate
-
-    for run in present:
-        entry = timings.get(run.name, {})
-        count = undulate.load(runs_dir / run.name).scenario.trials.count
-        parts.append(
-            f"| {run.name} | {run.paper} | {count} | {entry.get('wall_s', 'NaN')} "
-            f"| `{entry.get('command', ' '.join(run.command(count, 1, runs_dir)))}` |"
-        )
-    for run in present:
-        heading = f"## {run.name} ({run.backend}, {run.scenario})"
-        parts += ["", heading, "", run_table(run, runs_dir)]
-    return "\n".join(parts) + "\n"
+    sections = []
+    for run in runs:
+        if is_present(run, runs_dir):
+            entry = timings.get(run.name, {})
+            count = load(run, runs_dir).scenario.trials.count
+            point = "<h/d>" if run.split else None
+            command = entry.get("command", " ".join(run.command(count, 1, runs_dir, point)))
+            parts.append(
+                f"| {run.name} | {run.paper} | {count} | {entry.get('wall_s', 'NaN')} "
+                f"| `{command}` |"
+            )
+            heading = f"## {run.name} ({run.backend}, {run.scenario})"
+            sections += ["", heading, "", run_table(run, runs_dir)]
+        elif run.name in old_rows:
+            parts.append(old_rows[run.name])
+            if run.name in old_sections:
+                sections += ["", old_sections[run.name]]
+    return "\n".join(parts + sections) + "\n"
 
 
 # -- main ---------------------------------------------------------------------------------------
@@ -436,11 +519,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         trials = getattr(args, f"{run.backend}_trials")
         if not args.report_only:
             execute(run, trials, args.workers, args.runs_dir)
-        if (args.runs_dir / run.name / "run.json").exists():
+        if is_present(run, args.runs_dir):
             for path in draw(run, args.runs_dir, args.images_dir):
                 print(f"[{run.name}] wrote {path}", flush=True)
-    text = tables([r for r in plan(args.points) if r.name not in skipped], args.runs_dir)
-    (args.images_dir / "tables.md").write_text(text)
+    written = args.images_dir / "tables.md"
+    previous = written.read_text() if written.exists() else ""
+    kept = [r for r in plan(args.points) if r.name not in skipped]
+    text = tables(kept, args.runs_dir, previous)
+    written.write_text(text)
     print(text)
     return 0
 

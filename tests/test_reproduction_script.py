@@ -85,3 +85,63 @@ def test_tiny_rft_family_draws_fig5(tmp_path: Path) -> None:
     tables = (tmp_path / "images" / "tables.md").read_text()
     rows = [line for line in tables.splitlines() if line.startswith(("| golden", "| 1/2", "| 2/3"))]
     assert len(rows) == 6
+
+
+def test_a_split_run_has_one_directory_and_command_per_point(tmp_path: Path) -> None:
+    """Drake's sweep is stored a point at a time, each part with the published runs' seed."""
+    script = _script()
+    golden = next(r for r in script.plan() if r.name == "aa_golden_drake")
+    assert golden.split
+    parts = golden.part_dirs(tmp_path)
+    assert [p.name for p in parts][:3] == ["h0", "h0.1", "h0.2"]
+    assert len(parts) == len(golden.points)
+    command = " ".join(golden.command(100, 1, tmp_path, 0.35))
+    assert "sweep.axes.0.values=[0.35]" in command
+    assert f"trials.seed={script.DRAKE_SEED}" in command
+    assert command.endswith(f"--out {tmp_path}/aa_golden_drake/h0.35 --no-progress")
+    assert not next(r for r in script.plan() if r.name == "aa_golden_mujoco").split
+
+
+def test_tables_keep_the_numbers_of_runs_stored_elsewhere(tmp_path: Path) -> None:
+    """Redrawing with only some runs at hand keeps the other runs' published rows."""
+    script = _script()
+    previous = "\n".join(
+        [
+            "# Reproduction tables",
+            "",
+            "| run | paper figures | trials per point | wall [s] | command |",
+            "|---|---|---|---|---|",
+            "| aa_golden_mujoco | 2A-C | 100 | 6603.8 | `undulate run ...` |",
+            "",
+            "## aa_golden_mujoco (mujoco, aa_golden.yaml)",
+            "",
+            "| β | h/d | n |",
+            "| golden | 0 | 100 |",
+        ]
+    )
+    text = script.tables(script.plan(), tmp_path, previous)
+    assert "| aa_golden_mujoco | 2A-C | 100 | 6603.8 | `undulate run ...` |" in text
+    assert "## aa_golden_mujoco (mujoco, aa_golden.yaml)\n\n| β | h/d | n |\n| golden | 0 |" in text
+    assert "rft_golden" not in text
+
+
+@pytest.mark.slow
+def test_a_split_run_runs_its_points_apart_and_reads_them_as_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two points of a split RFT run: two run directories, one table, a resume that skips."""
+    script = _script()
+    run = script.PlannedRun(
+        "tiny", "rft", "rft_golden.yaml", 0, (0.0, 1.0), (0.0,), "-", split=True
+    )
+    runs_dir = tmp_path / "runs"
+    assert script.execute(run, 2, 1, runs_dir)
+    assert all((d / "run.json").exists() for d in run.part_dirs(runs_dir))
+    rows = [line for line in script.run_table(run, runs_dir).splitlines() if "| golden |" in line]
+    assert [row.split(" | ")[1] for row in rows] == ["0", "1"]
+    timings = json.loads((runs_dir / "timings.json").read_text())["tiny"]
+    assert len(timings["invocations"]) == 2
+    assert "values=[<h/d>]" in timings["command"] and "tiny/h<h/d>" in timings["command"]
+    capsys.readouterr()
+    assert not script.execute(run, 2, 1, runs_dir)
+    assert "[tiny/h1] finished (2 trials per point): skipped" in capsys.readouterr().out

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from undulate.api import RunResults, load, run
     from undulate.backends.base import Backend
+    from undulate.combine import combine_runs
     from undulate.scenario import Configuration, Scenario, ScenarioError, TrialSpec, load_scenario
     from undulate.trajectory import Outcome, Trajectory
 
@@ -27,6 +28,7 @@ _HOMES = {
     "ScenarioError": "undulate.scenario",
     "Trajectory": "undulate.trajectory",
     "TrialSpec": "undulate.scenario",
+    "combine_runs": "undulate.combine",
     "load": "undulate.api",
     "load_scenario": "undulate.scenario",
     "run": "undulate.api",
@@ -64,6 +66,7 @@ __all__ = [
     "Trajectory",
     "TrialSpec",
     "__version__",
+    "combine_runs",
     "load",
     "load_scenario",
     "run",
