@@ -185,3 +185,11 @@ def test_the_summary_fits_80_columns_with_every_digit_and_the_same_columns():
     headers = " ".join(h for table in rendered[True] for h in table)
     for unit in ("D/period [λ]", "RMS [rad]", "lag [s]", "[Hz]", "h/d"):
         assert unit in headers
+
+
+def test_the_msd_exponent_is_shown_to_two_decimals_so_round_off_reads_zero():
+    from undulate.viz.summary import cell
+
+    shown = [cell(v, "msd_exponent") for v in (2.0312, 6.8e-31, -0.004, -0.0512, float("nan"))]
+    assert shown == ["2.03", "0.00", "0.00", "-0.05", "—"]
+    assert cell(6.8e-31, "D_per_period_mean_lambda") == "6.8e-31"

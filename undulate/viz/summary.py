@@ -81,12 +81,16 @@ def alpha_at_bound(alpha: float) -> str | None:
 
 #: Columns that count something: shown as whole numbers.
 COUNT_COLUMNS = ("config_index", "n_trials", "n_failed")
+#: Columns shown to a fixed number of decimals: an exponent of order 1 whose standard error is
+#: about 0.01, so that a slope of 1e-31 (flat to round-off) reads 0.00, not as a measurement.
+DECIMAL_COLUMNS = {"msd_exponent": 2}
 
 
 def cell(value: Any, key: str = "") -> str:
     """A number with three significant digits; — for NaN or absent; α at its bound as a bound.
 
-    Counts (`COUNT_COLUMNS`) are shown whole, however many digits they have.
+    Counts (`COUNT_COLUMNS`) are shown whole, however many digits they have, and the columns of
+    `DECIMAL_COLUMNS` to their fixed decimals.
     """
     if value is None:
         return "—"
@@ -104,6 +108,9 @@ def cell(value: Any, key: str = "") -> str:
             bound = alpha_at_bound(number)
             if bound is not None:
                 return bound
+        if key in DECIMAL_COLUMNS:
+            text = f"{number:.{DECIMAL_COLUMNS[key]}f}"
+            return text[1:] if text.startswith("-") and float(text) == 0 else text
         return f"{number:.3g}"
     return str(value)
 
