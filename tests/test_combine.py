@@ -10,7 +10,7 @@ import pytest
 
 from undulate import api
 from undulate.backends.rft import RFTBackend
-from undulate.combine import combine_runs
+from undulate.combine import combine_runs, join_split_sweeps
 from undulate.metrics import TABLES_VERSION, build_tables
 from undulate.scenario import load_scenario, trial_specs
 from undulate.store import RunStore, write_tables
@@ -115,3 +115,20 @@ def test_runs_of_different_experiments_are_refused_naming_the_difference(runs, t
     _run(shorter, "0.25", "gait.cycles=3")
     with pytest.raises(ValueError, match=r"differ in gait\.cycles"):
         combine_runs([runs["0"], shorter])
+
+
+def test_compare_reads_a_backends_split_sweep_as_one_column(runs, tmp_path):
+    """`undulate compare` of one-point runs: one column with every point, not one per run."""
+    found = api.compare(_parts(runs), tmp_path / "compare")
+    speed = found.table["D_per_period_mean_lambda"]
+    assert list(speed.columns) == ["rft"]
+    assert list(speed.index) == list(POINTS)
+    expected = combine_runs(_parts(runs)).per_config["D_per_period_mean_lambda"].tolist()
+    assert speed["rft"].tolist() == expected
+
+
+def test_runs_of_one_backend_that_share_a_point_stay_apart(runs):
+    joined = join_split_sweeps([api.load(runs["whole"]), api.load(runs["0.5"])])
+    assert [type(r).__name__ for r in joined] == ["RunResults", "RunResults"]
+    joined = join_split_sweeps([api.load(runs["0"]), api.load(runs["whole"]), api.load(runs["1"])])
+    assert len(joined) == 3

@@ -598,11 +598,14 @@ def compare(
 ) -> Comparison:
     """Put several runs of one scenario (one per backend) side by side (`undulate compare`).
 
-    By default the paper's headline metrics, tabled and drawn with their symbols, units, n and
-    error bars; `metrics` names per-configuration columns instead, `every_metric` takes all.
+    Runs of one backend that split the sweep between them (one run per point) are read as one
+    (`undulate.combine.join_split_sweeps`). By default the paper's headline metrics, tabled and
+    drawn with their symbols, units, n and error bars; `metrics` names per-configuration
+    columns instead, `every_metric` takes all.
     Files go to `out` (default `default_compare_dir`). Differences between the scenarios are
     returned, not warned about.
     """
+    from undulate.combine import join_split_sweeps
     from undulate.compare import compare_runs, headline_metrics, headline_rows, write_comparison
     from undulate.results import load_run
 
@@ -613,7 +616,7 @@ def compare(
     for path in run_dirs:
         step(f"reading {path}")
         runs.append(load_run(path))
-    table = compare_runs(runs, metrics, warn=False)
+    table = compare_runs(join_split_sweeps(runs), metrics, warn=False)
     if metrics is None and not every_metric:
         table = table[headline_metrics(table)]
     folder = Path(out) if out is not None else default_compare_dir(run_dirs)

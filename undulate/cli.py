@@ -614,7 +614,13 @@ def info(run_dir: RunDir) -> None:
 
 @app.command()
 def compare(
-    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories, one per backend.")],
+    run_dirs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Run directories, one per backend; a backend's runs that split the sweep "
+            "(one per point) count as one."
+        ),
+    ],
     out: Annotated[
         Path | None,
         typer.Option(

@@ -37,6 +37,11 @@ def _sort_key(config: Configuration) -> tuple[Any, ...]:
     return tuple(config.values.values())
 
 
+def _point_key(config: Configuration) -> tuple[str, ...]:
+    """A sweep point's values, comparable across runs whatever their types."""
+    return tuple(repr(v) for v in config.values.values())
+
+
 class CombinedRuns:
     """Runs that split one sweep, read as one run (what `undulate.viz` and `compare` read).
 
@@ -78,7 +83,7 @@ class CombinedRuns:
         owner: dict[tuple[str, ...], tuple[RunResults, Configuration]] = {}
         for part in self.parts:
             for config in part.configurations:
-                key = tuple(repr(v) for v in config.values.values())
+                key = _point_key(config)
                 if key in owner:
                     raise ValueError(
                         f"sweep point {config.label()} is in both {owner[key][0].run_dir} and "
@@ -231,3 +236,30 @@ def _common_parent(paths: Sequence[Path]) -> Path:
 def combine_runs(run_dirs: Iterable[str | Path | RunResults]) -> CombinedRuns:
     """The runs (directories, or loaded runs) that split one sweep, read as one run."""
     return CombinedRuns([r if isinstance(r, RunResults) else load_run(r) for r in run_dirs])
+
+
+def join_split_sweeps(runs: Sequence[RunResults]) -> list[RunResults | CombinedRuns]:
+    """The runs, with each backend's runs combined where they split one sweep between them.
+
+    What `undulate compare` reads: runs of one backend whose sweep points are disjoint and
+    which are one experiment become one `CombinedRuns` (at the place of the first); runs of a
+    backend that share a point (two settings of one engine, say) stay apart, one column each.
+    """
+    groups: dict[str, list[RunResults]] = {}
+    for run in runs:
+        groups.setdefault(run.backend, []).append(run)
+    combined: dict[str, CombinedRuns] = {}
+    for backend, group in groups.items():
+        points = [{_point_key(c) for c in run.configurations} for run in group]
+        if len(group) > 1 and sum(map(len, points)) == len(set().union(*points)):
+            try:
+                combined[backend] = CombinedRuns(group)
+            except ValueError:
+                pass  # not one experiment: each run keeps its own column
+    joined: list[RunResults | CombinedRuns] = []
+    for run in runs:
+        if run.backend not in combined:
+            joined.append(run)
+        elif all(part is not combined[run.backend] for part in joined):
+            joined.append(combined[run.backend])
+    return joined

@@ -21,12 +21,16 @@ import math
 import warnings
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 if TYPE_CHECKING:
     import pandas as pd
 
+    from undulate.combine import CombinedRuns
     from undulate.results import RunResults
+
+    #: A run, or several that split one sweep (`undulate.combine`).
+    Run: TypeAlias = RunResults | CombinedRuns
 
 #: Scenario sections that may differ between compared runs without a warning.
 IGNORED_SECTIONS = ("name", "description", "backends", "trials", "execution", "sweep")
@@ -86,7 +90,7 @@ def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix[:-1]: data}
 
 
-def scenario_differences(runs: Sequence[RunResults]) -> list[str]:
+def scenario_differences(runs: Sequence[Run]) -> list[str]:
     """Dotted scenario keys whose values differ between the runs (IGNORED_SECTIONS aside)."""
     flat = []
     for run in runs:
@@ -96,7 +100,7 @@ def scenario_differences(runs: Sequence[RunResults]) -> list[str]:
     return [k for k in keys if len({repr(f.get(k, "(absent)")) for f in flat}) > 1]
 
 
-def _labels(runs: Sequence[RunResults]) -> list[str]:
+def _labels(runs: Sequence[Run]) -> list[str]:
     """Each run's backend name, with its directory's name where two runs share a backend."""
     names = [run.backend for run in runs]
     return [
@@ -105,7 +109,7 @@ def _labels(runs: Sequence[RunResults]) -> list[str]:
     ]
 
 
-def _load(run: str | Path | RunResults) -> RunResults:
+def _load(run: str | Path | Run) -> Run:
     if isinstance(run, str | Path):
         from undulate.api import load
 
@@ -114,7 +118,7 @@ def _load(run: str | Path | RunResults) -> RunResults:
 
 
 def compare_runs(
-    run_dirs: Iterable[str | Path | RunResults],
+    run_dirs: Iterable[str | Path | Run],
     metrics: Sequence[str] | None = None,
     *,
     warn: bool = True,
@@ -122,7 +126,8 @@ def compare_runs(
     """Each per-configuration metric of each run, against the swept parameters.
 
     Args:
-        run_dirs: run directories (or loaded `RunResults`), typically one per backend.
+        run_dirs: run directories (or loaded runs, or `CombinedRuns`), typically one per
+            backend.
         metrics: the per-configuration columns to compare (default: every numeric one that
             some run has).
         warn: warn when the scenarios differ beyond the backend (they are listed in
@@ -254,7 +259,7 @@ def _run_label(table: pd.DataFrame, run: str, names: Sequence[str]) -> str:
 
 
 def write_comparison(
-    run_dirs: Iterable[str | Path | RunResults] | pd.DataFrame,
+    run_dirs: Iterable[str | Path | Run] | pd.DataFrame,
     out_dir: str | Path,
     metrics: Sequence[str] | None = None,
     *,
