@@ -108,6 +108,8 @@ def test_the_rft_walk_through_runs_as_shown(scratch):
     for command in shown:
         result = undulate(tiny(command)[0], scratch)
         assert result.returncode == 0, (command, result.stderr)
+        if command.split()[1] == "run":  # the run says what to do next, as the README does
+            assert "next: undulate report runs/rft_golden" in result.stdout.replace("\n", " ")
     assert (scratch / "runs" / "rft_golden" / "report" / "index.html").exists()
     assert (scratch / "trial.html").exists()
     assert (scratch / "runs" / "rft_golden" / "trajectories.nc").exists()

@@ -455,6 +455,12 @@ def run(
 def _report_run(results: Any, hold: bool = False) -> None:
     _print_summary(results.per_config, results.scenario.name)
     console.print(f"run directory: {results.run_dir}", highlight=False)
+    console.print(
+        f"next: undulate report {results.run_dir} (the figures and one HTML page); "
+        f"undulate view {results.run_dir} (a trial in 3-D)",
+        highlight=False,
+        markup=False,
+    )
     if hold:
         _wait_for_interrupt("the Meshcat view stays open")
     failed = int(results.n_failed)
