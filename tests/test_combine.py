@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -132,3 +134,26 @@ def test_runs_of_one_backend_that_share_a_point_stay_apart(runs):
     assert [type(r).__name__ for r in joined] == ["RunResults", "RunResults"]
     joined = join_split_sweeps([api.load(runs["0"]), api.load(runs["whole"]), api.load(runs["1"])])
     assert len(joined) == 3
+
+
+@pytest.mark.slow
+def test_one_report_of_the_whole_sweep_from_its_parts(runs, tmp_path):
+    """`undulate report PART PART PART --out DIR`: one page, one table of every point."""
+    page = api.report(_parts(runs), tmp_path / "report")
+    text = page.read_text(encoding="utf-8")
+    assert "runs combined" in text and str(runs["0.5"]) in text
+    per_config = pd.read_csv(tmp_path / "report" / "per_config.csv")
+    assert per_config["terrain.gamma_over_delta"].tolist() == list(POINTS)
+    assert (tmp_path / "report" / "figures" / "fig2b_travel.png").exists()
+
+
+def test_the_command_line_refuses_runs_that_do_not_make_one_sweep(runs, tmp_path):
+    """`undulate report` of two runs holding the same point: one line naming both, exit 2."""
+    result = subprocess.run(
+        [sys.executable, "-m", "undulate.cli", "report", str(runs["whole"]), str(runs["0.5"])],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 2, result.stderr
+    assert "in both" in result.stderr and "Traceback" not in result.stderr

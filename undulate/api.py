@@ -538,15 +538,25 @@ def config_line(config: Configuration, rows: pd.DataFrame) -> str:
 
 
 def report(
-    run_dir: str | Path,
+    run_dir: str | Path | Sequence[str | Path],
     out: str | Path | None = None,
     *,
     on_step: Callable[[str], None] | None = None,
 ) -> Path:
-    """Write the run's figures and one HTML page (`undulate report`); returns the page."""
+    """Write the run's figures and one HTML page (`undulate report`); returns the page.
+
+    Several run directories that split one sweep (one per point) make one report
+    (`undulate.combine_runs`), by default in their common folder's report/.
+    """
     from undulate.viz import write_report
 
-    return write_report(run_dir, out_dir=out, on_step=on_step)
+    if isinstance(run_dir, str | Path):
+        return write_report(run_dir, out_dir=out, on_step=on_step)
+    if len(run_dir) == 1:
+        return write_report(run_dir[0], out_dir=out, on_step=on_step)
+    from undulate.combine import combine_runs
+
+    return write_report(combine_runs(run_dir), out_dir=out, on_step=on_step)
 
 
 def view(

@@ -585,9 +585,20 @@ def view(
 
 @app.command()
 def report(
-    run_dir: RunDir,
+    run_dirs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="A run directory written by `undulate run`; several that split one sweep (one "
+            "per point) make one report.",
+            show_default=False,
+        ),
+    ],
     out: Annotated[
-        Path | None, typer.Option(help="Folder for the report (default: RUN_DIR/report).")
+        Path | None,
+        typer.Option(
+            help="Folder for the report (default: RUN_DIR/report; for several runs, report/ in "
+            "their common folder)."
+        ),
     ] = None,
 ) -> None:
     """Write the run's figures and one shareable HTML page (no server, no network needed)."""
@@ -597,8 +608,8 @@ def report(
         _bad_input(f"--out {out}: is a file; expected a folder for the report")
     try:
         with _steps() as status:
-            page = api.report(run_dir, out, on_step=lambda text: status.update(text))
-    except _bad_input_types(FileNotFoundError) as error:
+            page = api.report(run_dirs, out, on_step=lambda text: status.update(text))
+    except _bad_input_types(FileNotFoundError, ValueError) as error:
         _bad_input(str(error))
     except OSError as error:
         _bad_input(f"{error.filename or out}: cannot write ({error.strerror or error})")

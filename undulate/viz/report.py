@@ -161,6 +161,7 @@ def _run_facts(results: RunLike) -> str:
         ("backend", info.get("backend", "")),
         ("created", info.get("created", "")),
         ("run seed", info.get("seed", results.scenario.trials.seed)),
+        *([("runs combined", ", ".join(info["parts"]))] if info.get("parts") else []),
         ("configurations", len(results.configurations)),
         ("trials per configuration", results.scenario.trials.count),
         ("trials stored", len(results.per_trial)),
@@ -207,7 +208,7 @@ window.addEventListener("load", function () {
 
 
 def write_report(
-    run_dir: str | Path,
+    run: str | Path | RunLike,
     *,
     out_dir: str | Path | None = None,
     configs: Sequence[int] | None = None,
@@ -217,7 +218,8 @@ def write_report(
     """Write RUN/report/index.html with everything beside it; returns the page's path.
 
     Args:
-        run_dir: a run directory (`undulate run` wrote it).
+        run: a run directory (`undulate run` wrote it), or loaded results such as several
+            runs that split one sweep (`undulate.combine_runs`).
         out_dir: the report folder (default RUN/report); it is rewritten.
         configs: configurations whose typical trials the curve figures show (default: spread).
         fps: animation frames per second of trial time.
@@ -231,18 +233,28 @@ def write_report(
 
     step = on_step or (lambda text: None)
     step("reading the run")
-    results = load_run(run_dir)
-    folder = Path(out_dir) if out_dir is not None else Path(run_dir) / REPORT_DIR
+    results: RunLike
+    if isinstance(run, str | Path):
+        directory: Path | None = Path(run)
+        results = load_run(run)
+    else:
+        directory, results = None, run
+    folder = Path(out_dir) if out_dir is not None else Path(results.run_dir) / REPORT_DIR
     folder.mkdir(parents=True, exist_ok=True)
 
-    figures = render_figures(results, Path(run_dir) / "figures", configs=configs, on_step=step)
     shown = folder / "figures"
-    shutil.rmtree(shown, ignore_errors=True)
-    shown.mkdir()
+    if directory is not None:  # a run's figures live in it, and the report takes copies
+        figures = render_figures(results, directory / "figures", configs=configs, on_step=step)
+        shutil.rmtree(shown, ignore_errors=True)
+        shown.mkdir()
+        for paths in figures.written.values():
+            for path in paths:
+                shutil.copyfile(path, shown / path.name)
+    else:
+        shutil.rmtree(shown, ignore_errors=True)
+        figures = render_figures(results, shown, configs=configs, on_step=step)
     figure_parts = []
     for name, paths in figures.written.items():
-        for path in paths:
-            shutil.copyfile(path, shown / path.name)
         info = FIGURES[name][0]
         png, svg = (f"figures/{p.name}" for p in paths)
         figure_parts.append(
@@ -255,10 +267,12 @@ def write_report(
         for n, r in figures.skipped.items()
     )
 
-    for table in ("per_trial.csv", "per_config.csv"):
-        source = Path(run_dir) / table
-        if source.exists():
-            shutil.copyfile(source, folder / table)
+    tables = {"per_trial.csv": results.per_trial, "per_config.csv": results.per_config}
+    for table, frame in tables.items():
+        if directory is None:
+            frame.to_csv(folder / table, index=False)
+        elif (directory / table).exists():
+            shutil.copyfile(directory / table, folder / table)
     animations, animation_notes = _animations(results, folder / "animations", fps, step)
     notes = "".join(f'<li class="note">{html.escape(n)}</li>' for n in animation_notes)
     scenario_yaml = yaml.safe_dump(results.scenario.resolved_dict(), sort_keys=False)
