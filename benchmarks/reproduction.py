@@ -6,9 +6,10 @@
     python benchmarks/reproduction.py --report-only         # redraw from the finished runs
 
 Each backend x scenario is one `undulate run SCENARIO --backend B --trials N --workers W --out
-runs/reproduction/<name>` (the sweep points are overrides on the command line); Drake's, at hours
-per point, are split: one run per point into runs/reproduction/<name>/h<h/d>, read back as one
-sweep with `undulate.combine_runs`, so that the sweep can be run a point at a time. A killed script
+runs/reproduction/<name>` (the sweep points are overrides on the command line); the multibody
+golden sweeps, at up to hours per point, are split: one run per point into
+runs/reproduction/<name>/h<h/d>, read back as one sweep with `undulate.combine_runs`, so that
+the sweep can be run a point at a time. A killed script
 resumes through the run store when it is started again: a run whose trials and tables are all
 stored is skipped, an unfinished one runs only its missing trials, and a larger trial count
 extends a finished one. After each run the script draws its figures with `undulate.viz`
@@ -60,8 +61,8 @@ RFT_CURVES = (0.0, 0.5, 1.0)
 START_RAMP_CYCLES = 1.0
 #: Fig. 5's three commensurabilities.
 BETAS = 'golden, "1/2", "2/3"'
-#: The seed of the published Drake runs (trials.seed; the scenarios' own is 1).
-DRAKE_SEED = 3
+#: The seed of the published multibody golden runs (trials.seed; the scenarios' own is 1).
+MULTIBODY_SEED = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -166,9 +167,9 @@ def plan(points: int | None = None) -> list[PlannedRun]:
         ),
     ]
     for backend in ("mujoco", "drake"):
-        # Drake's sweep is run a point at a time (hours per point at 100 trials), with the seed
-        # of the published runs (docs/reproduction.md)
-        split, seed = (True, DRAKE_SEED) if backend == "drake" else (False, None)
+        # The golden sweeps are run a point at a time (Drake: hours per point at 100 trials;
+        # MuJoCo: an hour per point at 1000 on a busy core), with the published runs' seed
+        split, seed = True, MULTIBODY_SEED
         runs += [
             PlannedRun(
                 f"aa_golden_{backend}",

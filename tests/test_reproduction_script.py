@@ -88,7 +88,7 @@ def test_tiny_rft_family_draws_fig5(tmp_path: Path) -> None:
 
 
 def test_a_split_run_has_one_directory_and_command_per_point(tmp_path: Path) -> None:
-    """Drake's sweep is stored a point at a time, each part with the published runs' seed."""
+    """The multibody golden sweeps are stored a point at a time, with the published runs' seed."""
     script = _script()
     golden = next(r for r in script.plan() if r.name == "aa_golden_drake")
     assert golden.split
@@ -97,9 +97,10 @@ def test_a_split_run_has_one_directory_and_command_per_point(tmp_path: Path) -> 
     assert len(parts) == len(golden.points)
     command = " ".join(golden.command(100, 1, tmp_path, 0.35))
     assert "sweep.axes.0.values=[0.35]" in command
-    assert f"trials.seed={script.DRAKE_SEED}" in command
+    assert f"trials.seed={script.MULTIBODY_SEED}" in command
     assert command.endswith(f"--out {tmp_path}/aa_golden_drake/h0.35 --no-progress")
-    assert not next(r for r in script.plan() if r.name == "aa_golden_mujoco").split
+    split = {r.name for r in script.plan() if r.split}
+    assert split == {f"aa_golden{s}_{b}" for s in ("", "_torque") for b in ("drake", "mujoco")}
 
 
 def test_tables_keep_the_numbers_of_runs_stored_elsewhere(tmp_path: Path) -> None:

@@ -24,7 +24,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from undulate.compare import scenario_differences
+from undulate.compare import IGNORED_SECTIONS, scenario_differences
 from undulate.results import RunResults, load_run
 from undulate.scenario import Configuration, Scenario, configurations, validate_scenario
 from undulate.trajectory import Trajectory
@@ -72,9 +72,11 @@ class CombinedRuns:
                 for p in self.parts
             )
             raise ValueError(f"the runs must sweep the same parameters to combine: {listing}")
-        differences = scenario_differences(self.parts) + [
-            f"backends.{key}" for key in _backend_differences(self.parts)
-        ]
+        # backend options change the physics: unlike runs compared side by side, parts differ
+        # in the sweep and the trials only
+        differences = scenario_differences(
+            self.parts, ignored=[s for s in IGNORED_SECTIONS if s != "backends"]
+        )
         if differences:
             raise ValueError(
                 "the runs are not one experiment: their scenarios differ in "
@@ -216,13 +218,6 @@ class CombinedRuns:
     def outcome_counts(self) -> Counter[str]:
         """How many stored trials ended with each outcome, over every part."""
         return sum((part.outcome_counts for part in self.parts), Counter())
-
-
-def _backend_differences(parts: Sequence[RunResults]) -> list[str]:
-    """Backend options that differ between the parts (they change the physics)."""
-    sections = [part.scenario.resolved_dict().get("backends", {}) for part in parts]
-    keys = sorted(set().union(*(section.keys() for section in sections)))
-    return [k for k in keys if len({repr(s.get(k, "(absent)")) for s in sections}) > 1]
 
 
 def _common_parent(paths: Sequence[Path]) -> Path:

@@ -90,12 +90,14 @@ def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix[:-1]: data}
 
 
-def scenario_differences(runs: Sequence[Run]) -> list[str]:
-    """Dotted scenario keys whose values differ between the runs (IGNORED_SECTIONS aside)."""
+def scenario_differences(
+    runs: Sequence[Run], ignored: Sequence[str] = IGNORED_SECTIONS
+) -> list[str]:
+    """Dotted scenario keys whose values differ between the runs (the `ignored` sections aside)."""
     flat = []
     for run in runs:
         data = run.scenario.resolved_dict()
-        flat.append(_flatten({k: v for k, v in data.items() if k not in IGNORED_SECTIONS}))
+        flat.append(_flatten({k: v for k, v in data.items() if k not in ignored}))
     keys = sorted(set().union(*flat))
     return [k for k in keys if len({repr(f.get(k, "(absent)")) for f in flat}) > 1]
 
