@@ -463,11 +463,14 @@ def tables(runs: Sequence[PlannedRun], runs_dir: Path, previous: str = "") -> st
     for run in runs:
         if is_present(run, runs_dir):
             entry = timings.get(run.name, {})
-            count = load(run, runs_dir).scenario.trials.count
+            results = load(run, runs_dir)
+            # a split run's parts may hold different counts (some points extended)
+            counts = sorted({p.scenario.trials.count for p in getattr(results, "parts", [results])})
+            shown = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
             point = "<h/d>" if run.split else None
-            command = entry.get("command", " ".join(run.command(count, 1, runs_dir, point)))
+            command = entry.get("command", " ".join(run.command(counts[0], 1, runs_dir, point)))
             parts.append(
-                f"| {run.name} | {run.paper} | {count} | {entry.get('wall_s', 'NaN')} "
+                f"| {run.name} | {run.paper} | {shown} | {entry.get('wall_s', 'NaN')} "
                 f"| `{command}` |"
             )
             heading = f"## {run.name} ({run.backend}, {run.scenario})"

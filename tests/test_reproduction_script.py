@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
 import sys
@@ -130,7 +131,8 @@ def test_tables_keep_the_numbers_of_runs_stored_elsewhere(tmp_path: Path) -> Non
 def test_a_split_run_runs_its_points_apart_and_reads_them_as_one(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """Two points of a split RFT run: two run directories, one table, a resume that skips."""
+    """Two points of a split RFT run: two run directories, one table, a resume that skips, and
+    one point extended on its own."""
     script = _script()
     run = script.PlannedRun(
         "tiny", "rft", "rft_golden.yaml", 0, (0.0, 1.0), (0.0,), "-", split=True
@@ -146,3 +148,6 @@ def test_a_split_run_runs_its_points_apart_and_reads_them_as_one(
     capsys.readouterr()
     assert not script.execute(run, 2, 1, runs_dir)
     assert "[tiny/h1] finished (2 trials per point): skipped" in capsys.readouterr().out
+    # one point extended to more trials: the summary row gives the range of counts
+    assert script.execute(dataclasses.replace(run, points=(1.0,)), 3, 1, runs_dir)
+    assert "| tiny | - | 2-3 |" in script.tables([run], runs_dir)

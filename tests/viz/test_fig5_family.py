@@ -53,3 +53,16 @@ def test_beta_labels_and_missing_axes():
         perturbation_column(family_table().drop(columns="terrain.beta"))
     with pytest.raises(ValueError, match="sweeps none of"):
         perturbation_column(family_table().drop(columns="terrain.gamma_over_delta"))
+
+
+def test_the_drawn_figure_keeps_its_axis_labels_inside():
+    """Drawn as plain savefig draws it (no tight box), both axis labels lie within the image."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    figure = fig5_family(family_table())
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for label in (figure.axes[0].xaxis.label, figure.axes[0].yaxis.label):
+        box = label.get_window_extent(renderer)
+        assert box.x0 >= 0 and box.y0 >= 0, label.get_text()

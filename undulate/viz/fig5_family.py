@@ -90,10 +90,11 @@ def draw_fig5_family(per_config: pd.DataFrame, ax: Axes, *, title: str | None = 
 
 
 def fig5_family(per_config: pd.DataFrame, *, title: str | None = None) -> Figure:
-    """Paper Fig. 5: a one-column figure of the three beta curves (`draw_fig5_family`)."""
-    from matplotlib.figure import Figure
+    """Paper Fig. 5: a one-column figure of the three beta curves (`draw_fig5_family`).
 
+    Its layout is constrained, so the axis labels stay inside the figure however it is saved.
+    """
     with style.figure_context():
-        figure = Figure(figsize=(style.COLUMN_WIDTH_IN, style.PANEL_HEIGHT_IN))
-        draw_fig5_family(per_config, figure.add_subplot(), title=title)
+        figure, (ax,) = style.new_figure()
+        draw_fig5_family(per_config, ax, title=title)
     return figure
