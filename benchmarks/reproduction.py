@@ -169,7 +169,6 @@ def plan(points: int | None = None) -> list[PlannedRun]:
     for backend in ("mujoco", "drake"):
         # The golden sweeps are run a point at a time (Drake: hours per point at 100 trials;
         # MuJoCo: an hour per point at 1000 on a busy core), with the published runs' seed
-        split, seed = True, MULTIBODY_SEED
         runs += [
             PlannedRun(
                 f"aa_golden_{backend}",
@@ -179,8 +178,8 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 cut(BOULDER_POINTS),
                 BOULDER_CURVES,
                 "2A-C, 3A-B, 5B (golden)",
-                split=split,
-                seed=seed,
+                split=True,
+                seed=MULTIBODY_SEED,
             ),
             PlannedRun(
                 f"aa_golden_torque_{backend}",
@@ -191,8 +190,8 @@ def plan(points: int | None = None) -> list[PlannedRun]:
                 BOULDER_CURVES,
                 "6D (with P(termination) from the aa_golden run)",
                 termination_from=f"aa_golden_{backend}",
-                split=split,
-                seed=seed,
+                split=True,
+                seed=MULTIBODY_SEED,
             ),
             PlannedRun(
                 f"aa_fig5_family_{backend}",
@@ -395,9 +394,10 @@ def _with_error(mean: Any, error: Any, digits: int = 3) -> str:
     return text if not math.isfinite(float(error)) else f"{text} ± {_number(error, digits)}"
 
 
-def run_table(run: PlannedRun, runs_dir: Path) -> str:
-    """The run's per-configuration numbers, with n and standard errors, as markdown."""
-    table = load(run, runs_dir).per_config
+def run_table(run: PlannedRun, results: Any) -> str:
+    """The run's per-configuration numbers (of its loaded `results`), with n and standard
+    errors, as markdown."""
+    table = results.per_config
     column = sweep_column(run)
     symbol = "Γ/Δ" if run.backend == "rft" else "h/d"
     lines = [
@@ -474,7 +474,7 @@ def tables(runs: Sequence[PlannedRun], runs_dir: Path, previous: str = "") -> st
                 f"| `{command}` |"
             )
             heading = f"## {run.name} ({run.backend}, {run.scenario})"
-            sections += ["", heading, "", run_table(run, runs_dir)]
+            sections += ["", heading, "", run_table(run, results)]
         elif run.name in old_rows:
             parts.append(old_rows[run.name])
             if run.name in old_sections:

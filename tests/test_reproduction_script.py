@@ -140,7 +140,8 @@ def test_a_split_run_runs_its_points_apart_and_reads_them_as_one(
     runs_dir = tmp_path / "runs"
     assert script.execute(run, 2, 1, runs_dir)
     assert all((d / "run.json").exists() for d in run.part_dirs(runs_dir))
-    rows = [line for line in script.run_table(run, runs_dir).splitlines() if "| golden |" in line]
+    table = script.run_table(run, script.load(run, runs_dir))
+    rows = [line for line in table.splitlines() if "| golden |" in line]
     assert [row.split(" | ")[1] for row in rows] == ["0", "1"]
     timings = json.loads((runs_dir / "timings.json").read_text())["tiny"]
     assert len(timings["invocations"]) == 2

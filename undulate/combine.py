@@ -72,8 +72,8 @@ class CombinedRuns:
                 for p in self.parts
             )
             raise ValueError(f"the runs must sweep the same parameters to combine: {listing}")
-        # backend options change the physics: unlike runs compared side by side, parts differ
-        # in the sweep and the trials only
+        # unlike runs compared side by side, parts may not differ in backend options: those
+        # change the physics (names, execution, sweep and trials may differ)
         differences = scenario_differences(
             self.parts, ignored=[s for s in IGNORED_SECTIONS if s != "backends"]
         )
