@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import optimize, special
 
+from undulate.metrics import _fit_kernel
 from undulate.metrics.base import MetricUndefined
 from undulate.metrics.travel import MAX_GAP_INTERVALS, position_in_wavelengths
 from undulate.timeseries import interp_with_gaps, typical_interval
@@ -266,39 +267,37 @@ def _log_mass(lower: float, d0: float, scale: float, alpha: float) -> float:
     return math.log(mass) if mass > 0 else -math.inf
 
 
-def _negative_log_likelihood(
-    y: FloatArray, theta: float, log_sigma: float, log_alpha: float
-) -> float:
-    """-log L of data y normalized to [0, 1] (truncated below 0) with D0 = (1 + sin theta)/2.
+#: log alpha's search range (the free fit clips its third coordinate to it).
+_LOG_ALPHA_RANGE = np.array([math.log(bound) for bound in ALPHA_BOUNDS])
 
-    The sine keeps D0 inside the sample's range, where the density's mode must be, and lets the
-    optimizer reach the lower end smoothly (a one-sided decay); s = exp(log_sigma).
+
+def _search(
+    y: FloatArray, start: Sequence[float] | FloatArray, log_alpha: float, maxiter: int
+) -> tuple[FloatArray, float]:
+    """Nelder-Mead from `start` (theta, log s[, log alpha]) on -log L of y, compiled.
+
+    The likelihood of data y normalized to [0, 1] (truncated below 0) with D0 = (1 + sin theta)/2:
+    the sine keeps D0 inside the sample's range, where the density's mode must be, and lets the
+    optimizer reach the lower end smoothly (a one-sided decay); s = exp(log s). A 3-vector start
+    fits alpha too; a 2-vector one holds it at exp(log_alpha). Returns (vertex, -log L).
     """
-    if not -8.0 <= log_sigma <= 3.0:
-        return math.inf
-    u = 0.5 * (1.0 + math.sin(theta))
-    sigma, alpha = math.exp(log_sigma), math.exp(log_alpha)
-    log_mass = _log_mass(0.0, u, sigma, alpha)
-    if not math.isfinite(log_mass):
-        return math.inf
-    value = -(float(np.sum(_log_density(y, u, sigma, alpha))) - y.size * log_mass)
-    return value if math.isfinite(value) else math.inf
-
-
-def _clip_log_alpha(log_alpha: float) -> float:
-    """The log of alpha, clipped to ALPHA_BOUNDS."""
-    return min(max(float(log_alpha), math.log(ALPHA_BOUNDS[0])), math.log(ALPHA_BOUNDS[1]))
+    vertex, value = _fit_kernel.nelder_mead(
+        y,
+        np.array(start, dtype=float),
+        log_alpha,
+        _LOG_ALPHA_RANGE,
+        1e-7,
+        1e-9,
+        maxiter,
+        _fit_kernel.SPECIAL,
+    )
+    return vertex, float(value)
 
 
 def _profile(y: FloatArray, log_alpha: float, start: FloatArray) -> tuple[float, FloatArray]:
     """Max over (D0, s) of log L at fixed alpha, and the maximizer (warm-started from `start`)."""
-    result = optimize.minimize(
-        lambda p: _negative_log_likelihood(y, p[0], p[1], log_alpha),
-        start,
-        method="Nelder-Mead",
-        options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 2000},
-    )
-    return -float(result.fun), np.asarray(result.x)
+    vertex, value = _search(y, start, log_alpha, maxiter=2000)
+    return -value, vertex
 
 
 def travel_distance_fit(
@@ -325,23 +324,17 @@ def travel_distance_fit(
         raise MetricUndefined("every travel distance is the same: the distribution has no shape")
     y = (d - lower) / width
     spread = max(float(np.std(y)), 1e-3)
-    best: optimize.OptimizeResult | None = None
     starts = (
         (math.asin(2.0 * float(np.median(y)) - 1.0), math.log(spread), math.log(2.0)),
         (-0.5 * math.pi, math.log(float(y.mean()) + 1e-3), 0.0),
     )
-    for start in starts:
-        result = optimize.minimize(
-            lambda p: _negative_log_likelihood(y, p[0], p[1], _clip_log_alpha(p[2])),
-            np.asarray(start),
-            method="Nelder-Mead",
-            options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 4000},
-        )
-        if best is None or result.fun < best.fun:
-            best = result
-    assert best is not None
-    log_alpha_hat = _clip_log_alpha(best.x[2])
-    peak, nuisance = _profile(y, log_alpha_hat, best.x[:2])
+    best_vertex, best_value = _search(y, starts[0], math.nan, maxiter=4000)
+    vertex, value = _search(y, starts[1], math.nan, maxiter=4000)
+    if value < best_value:
+        best_vertex = vertex
+    low, high = _LOG_ALPHA_RANGE
+    log_alpha_hat = min(max(float(best_vertex[2]), low), high)
+    peak, nuisance = _profile(y, log_alpha_hat, best_vertex[:2])
     # half the chi-squared(1) quantile at `confidence`: (sqrt(2) erfinv(c))^2 / 2
     drop = float(special.erfinv(confidence)) ** 2
 
@@ -349,7 +342,7 @@ def travel_distance_fit(
         return peak - _profile(y, log_alpha, nuisance)[0] - drop
 
     ends = []
-    for direction, bound in ((-1.0, math.log(ALPHA_BOUNDS[0])), (1.0, math.log(ALPHA_BOUNDS[1]))):
+    for direction, bound in ((-1.0, low), (1.0, high)):
         inner, step = log_alpha_hat, 0.05
         end = bound
         while (direction * (bound - inner)) > 1e-12:

@@ -80,6 +80,26 @@ def test_bending_moments_closed_form_matches_quadrature(beta, length):
     assert np.max(np.abs(closed - numeric)) <= TOL * np.max(np.abs(numeric))
 
 
+@pytest.mark.parametrize("beta", [0.5, GOLDEN])
+@pytest.mark.parametrize("length", [1.0, 1.6])
+def test_compiled_bending_moments_are_the_closed_form_at_the_closed_form_velocity(beta, length):
+    """The kernel evaluates the same closed forms in another order: round-off apart."""
+    land, undulator = landscape(beta), body(length)
+    c = model.velocity_coefficients(land, undulator)
+    rng = np.random.default_rng(8)
+    x = rng.uniform(0, 4, (5, 41))
+    t = np.linspace(0, 3, 41)
+    phase = rng.uniform(0, 2 * math.pi, 5)
+    u = model.velocity_closed_form(c, x, t, phase[:, None])
+    closed = model.bending_moments_closed_form(land, undulator, x, u, t, phase, 2.5)
+    compiled = model.bending_moments_compiled(land, undulator, c, x, t, phase, 2.5)
+    assert compiled.shape == (5, 41, 9)
+    assert np.max(np.abs(compiled - closed)) <= TOL * np.max(np.abs(closed))
+    # each trial alone gives the same bits as in the batch
+    alone = model.bending_moments_compiled(land, undulator, c, x[3:4], t, phase[3:4], 2.5)
+    np.testing.assert_array_equal(alone[0], compiled[3])
+
+
 def test_bending_moment_is_the_moment_of_the_head_segment_forces():
     """One joint, one instant, by scipy's adaptive quadrature of the Gray-Hancock forces.
 

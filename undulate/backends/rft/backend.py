@@ -20,6 +20,7 @@ from undulate.backends.rft.model import (
     acceleration_closed_form,
     acceleration_quadrature,
     bending_moments_closed_form,
+    bending_moments_compiled,
     bending_moments_quadrature,
     lock_parameter,
     velocity_closed_form,
@@ -362,9 +363,19 @@ class RFTBackend(Backend[RFTOptions]):
         if "joint_angles_rad" in wanted:
             heading = body.heading_rad(s_modules, time_s[:, None], phase)
             fields["joint_angles_rad"] = heading[:, :, 1:] - heading[:, :, :-1]
-        if "joint_torques_Nm" in wanted:
-            # One trial at a time: the complex arithmetic of the moments is not bit-identical
-            # across batch sizes, and a trial's record must not depend on its shard.
+        if "joint_torques_Nm" in wanted and self.engine() == "numba":
+            fields["joint_torques_Nm"] = bending_moments_compiled(
+                model.landscape,
+                body,
+                model.coefficients,
+                x_m,
+                time_s,
+                wave_phase,
+                self.options.drag_coefficient_N_s_per_m2,
+            )
+        elif "joint_torques_Nm" in wanted:
+            # One trial at a time: numpy's complex arithmetic is not bit-identical across
+            # array lengths, and a trial's record must not depend on its shard.
             fields["joint_torques_Nm"] = (
                 np.stack(
                     [

@@ -458,6 +458,53 @@ def bending_moments_closed_form(
     )
 
 
+def bending_moments_compiled(
+    landscape: Landscape,
+    body: Undulator,
+    coefficients: VelocityCoefficients,
+    x_m: FloatArray,
+    t_s: FloatArray,
+    wave_phase_rad: FloatArray,
+    drag_coefficient_N_s_per_m2: float,
+) -> FloatArray:
+    """`bending_moments_closed_form` at U = `velocity_closed_form`, by the compiled kernel.
+
+    x_m (n, T) center positions of n trials at the times t_s (T,), wave_phase_rad (n,); returns
+    (n, T, N) [N·m]. Each trial's numbers are the same whatever trials it is computed with.
+    """
+    from undulate.backends.rft._torque_kernel import joint_torques
+
+    k, length, n = body.k_per_m, body.length_m, body.n_joints
+    joints = body.joint_positions_m()
+    wavenumbers = landscape.wavenumbers_per_m
+    x = np.ascontiguousarray(x_m, dtype=float)
+    out = np.empty((*x.shape, n))
+    c = coefficients
+    joint_torques(
+        x,
+        np.ascontiguousarray(t_s, dtype=float),
+        np.ascontiguousarray(wave_phase_rad, dtype=float),
+        np.ascontiguousarray(c.q_per_m),
+        np.ascontiguousarray(c.psi_rad),
+        np.ascontiguousarray(c.p_m_s),
+        np.ascontiguousarray(c.g_m_s),
+        np.ascontiguousarray(c.h_m_s),
+        float(c.tau_rate_rad_s),
+        np.ascontiguousarray(landscape.amplitudes, dtype=float),
+        body.omega_rad_s,
+        k,
+        np.ascontiguousarray(_joint_integrals(k, length, n)),
+        np.array([_joint_integrals(float(q + k), length, n) for q in wavenumbers]).reshape(-1, n),
+        np.array([_joint_integrals(float(q - k), length, n) for q in wavenumbers]).reshape(-1, n),
+        (np.exp(0.5j * k * length) - np.exp(1j * k * joints)) / (1j * k),
+        np.exp(1j * k * joints),
+        length / 2.0 - joints,
+        -drag_coefficient_N_s_per_m2 * body.amplitude_m,
+        out,
+    )
+    return out
+
+
 def bending_moments_quadrature(
     landscape: Landscape,
     body: Undulator,

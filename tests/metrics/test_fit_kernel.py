@@ -1,0 +1,94 @@
+"""The compiled travel-distance fit is scipy's fit, operation for operation.
+
+The reference is the likelihood written with NumPy and scipy.special, searched by
+scipy.optimize.minimize(method="Nelder-Mead"): the kernel must give the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import optimize, special
+
+from undulate.metrics import _fit_kernel
+from undulate.metrics.ensemble import ALPHA_BOUNDS
+
+LOG_ALPHA_RANGE = np.array([math.log(bound) for bound in ALPHA_BOUNDS])
+
+
+def reference_nll(y, theta, log_sigma, log_alpha):
+    """-log L of the truncated generalized normal, in NumPy (the kernel's specification)."""
+    if not -8.0 <= log_sigma <= 3.0:
+        return math.inf
+    u = 0.5 * (1.0 + math.sin(theta))
+    sigma, alpha = math.exp(log_sigma), math.exp(log_alpha)
+    z0 = (0.0 - u) / sigma
+    tail = 0.5 * special.gammaincc(1.0 / alpha, abs(z0) ** alpha)
+    mass = tail if z0 >= 0 else 1.0 - tail
+    if not mass > 0:
+        return math.inf
+    log_density = (
+        math.log(alpha / (2.0 * sigma))
+        - special.gammaln(1.0 / alpha)
+        - np.abs((y - u) / sigma) ** alpha
+    )
+    value = -(float(np.sum(log_density)) - y.size * math.log(mass))
+    return value if math.isfinite(value) else math.inf
+
+
+def samples(rng, n):
+    """Bells, one-sided decays and spikes at zero with a tail (the shapes the fit meets)."""
+    return {
+        "bell": rng.normal(5.0, 1.0, n),
+        "decay": rng.exponential(1.0, n),
+        "spike": np.where(rng.random(n) < 0.5, 0.0, rng.exponential(0.5, n)),
+    }
+
+
+@pytest.mark.parametrize("size", [*range(0, 300, 7), 1000, 1023, 4096, 10_007])
+def test_the_sum_rounds_as_numpy_does(size):
+    rng = np.random.default_rng(size)
+    a = rng.standard_normal(size) * 10.0 ** rng.uniform(-6, 6, size)  # rounding in every add
+    assert _fit_kernel.pairwise_sum(a) == np.sum(a)
+
+
+def test_the_likelihood_is_numpys_to_the_bit():
+    rng = np.random.default_rng(2)
+    scratch = np.empty(1000)
+    for name, d in samples(rng, 1000).items():
+        y = (d - d.min()) / np.ptp(d)
+        for theta, log_sigma, log_alpha in rng.uniform([-2, -9, -1.7], [2, 4, 3.1], (300, 3)):
+            expected = reference_nll(y, theta, log_sigma, log_alpha)
+            got = _fit_kernel.negative_log_likelihood(
+                y, theta, log_sigma, log_alpha, scratch, _fit_kernel.SPECIAL
+            )
+            assert got == expected, (name, theta, log_sigma, log_alpha)
+
+
+@pytest.mark.parametrize("shape", ["bell", "decay", "spike"])
+@pytest.mark.parametrize("free_alpha", [True, False])
+def test_the_search_is_scipys_nelder_mead(shape, free_alpha):
+    rng = np.random.default_rng(5)
+    d = samples(rng, 300)[shape]
+    y = (d - d.min()) / np.ptp(d)
+    start = np.array([0.3, math.log(float(np.std(y))), math.log(2.0)])
+    low, high = LOG_ALPHA_RANGE
+    if free_alpha:
+        objective = lambda p: reference_nll(y, p[0], p[1], min(max(float(p[2]), low), high))  # noqa: E731
+        log_alpha = math.nan
+    else:
+        start, log_alpha = start[:2], math.log(0.7)
+        objective = lambda p: reference_nll(y, p[0], p[1], log_alpha)  # noqa: E731
+    expected = optimize.minimize(
+        objective,
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 4000},
+    )
+    vertex, value = _fit_kernel.nelder_mead(
+        y, start, log_alpha, LOG_ALPHA_RANGE, 1e-7, 1e-9, 4000, _fit_kernel.SPECIAL
+    )
+    assert value == expected.fun
+    np.testing.assert_array_equal(vertex, expected.x)
