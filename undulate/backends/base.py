@@ -135,6 +135,7 @@ def finish_trajectory(
         trajectory.outcome, trajectory.reason = Outcome.TIME_LIMIT, "time_limit"
         return trajectory
     index, rule = hit
-    finished = trajectory.truncated(index + 1)
+    whole = index + 1 >= trajectory.n_samples  # as the time limit fires: nothing to cut
+    finished = trajectory if whole else trajectory.truncated(index + 1)
     finished.outcome, finished.reason = rule.outcome, rule.reason
     return finished
