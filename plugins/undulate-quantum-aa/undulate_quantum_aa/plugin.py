@@ -48,8 +48,9 @@ class QuantumAAReference:
         # Each sample stands for the time until the next one (the last for the mean interval).
         dwell_s = np.diff(t, append=t[-1] + np.mean(np.diff(t)))[finite]
         cell = np.floor(x[finite] / (self.cell_wavelengths * trajectory.wavelength_m)).astype(int)
-        _, index = np.unique(cell, return_inverse=True)
-        p = np.bincount(index, weights=dwell_s) / dwell_s.sum()
+        offset = cell - cell.min()  # cells counted from the lowest visited; no sort needed
+        visited = np.bincount(offset) > 0
+        p = np.bincount(offset, weights=dwell_s)[visited] / dwell_s.sum()
         return {"occupation_ipr": float(np.sum(p**2)), "cells_visited": int(p.size)}
 
     @staticmethod
