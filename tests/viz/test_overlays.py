@@ -48,3 +48,21 @@ def test_an_attached_landscape_reaches_the_viewers(tmp_path, backend) -> None:
 )
 def test_malformed_attached_data_draws_nothing(entry) -> None:
     assert sampled_drag_anisotropy({"drag_anisotropy": entry}) is None
+
+
+def test_only_the_first_shard_of_a_configuration_carries_the_attached_data(tmp_path) -> None:
+    from undulate.store.format import read_index
+
+    data = {**SCENARIO, "trials": {"count": 5, "seed": 3}}
+    results = api.run(
+        validate_scenario(data, "test"),
+        LandscapeToyBackend,
+        out=tmp_path / "run",
+        workers=1,
+        shard_size=2,
+        progress=False,
+    )
+    shards = sorted((results.run_dir / "shards" / "c0001").glob("t*.h5"))
+    carried = ["configuration_data" in read_index(path)[0] for path in shards]
+    assert carried == [True, False, False]
+    assert configuration_data(results.run_dir, 1)["drag_anisotropy"]["x_m"][0] == -1.0

@@ -189,9 +189,11 @@ def _attached(task: ShardTask, backend: Backend) -> dict[str, Any]:
 
     A backend class may define ``configuration_data(config)`` (plain JSON data, see
     `undulate.viz.overlays`); a failure there costs the viewers their overlay, not the trials.
+    Only the shard of the configuration's first trial carries it, where the viewers look: it is
+    the same for every shard, and an RFT landscape is 0.4 MB of JSON to write and read again.
     """
     provide = getattr(backend, "configuration_data", None)
-    if provide is None:
+    if provide is None or task.trials[0].trial_index != 0:
         return task.metadata
     try:
         data = provide(task.config)

@@ -1,8 +1,9 @@
 """Per-configuration data a backend attaches to its run, for the viewers to draw.
 
-A backend class may define ``configuration_data(config) -> dict`` (plain JSON data); each shard
-a worker writes then carries it in its metadata under ``configuration_data``, and the viewers
-read it back from the run directory without building the backend. One entry is understood:
+A backend class may define ``configuration_data(config) -> dict`` (plain JSON data); the shard
+of each configuration's first trial then carries it in its metadata under
+``configuration_data``, and the viewers read it back from the run directory without building
+the backend. One entry is understood:
 
 ``drag_anisotropy``: ``{"x_m": [...], "xi": [...]}``, the drag anisotropy ξ(x) [-] sampled
 at increasing positions x [m] along the channel, fine enough to draw (RFT: its landscape;
@@ -25,7 +26,11 @@ DragAnisotropy = Callable[[NDArray[np.floating]], NDArray[np.floating]]
 
 
 def configuration_data(run_dir: str | Path, config_index: int) -> dict[str, Any]:
-    """What the backend attached to one configuration (empty if nothing), from its first shard."""
+    """What the backend attached to one configuration (empty if nothing), from its first shard.
+
+    The executors attach it to the shard of the configuration's first trial only (runs of
+    earlier versions, to every shard).
+    """
     from undulate.store.format import read_index
 
     folder = Path(run_dir) / "shards" / f"c{config_index:04d}"
