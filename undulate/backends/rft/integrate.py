@@ -105,16 +105,10 @@ def phase_kernel_grid(
     xs = np.empty((n_steps + 1, n))
     vs = np.empty((n_steps + 1, n))
     accs = np.empty((n_steps + 1, n))
-    c = coefficients
     integrate_phases(
         x0,
         tau0,
-        np.ascontiguousarray(c.q_per_m),
-        np.ascontiguousarray(c.psi_rad),
-        np.ascontiguousarray(c.p_m_s),
-        np.ascontiguousarray(c.g_m_s),
-        np.ascontiguousarray(c.h_m_s),
-        float(c.tau_rate_rad_s),
+        *coefficients.kernel_arguments(),
         float(step_s),
         int(n_steps),
         dop853.A,

@@ -222,6 +222,14 @@ class VelocityCoefficients:
     h_m_s: FloatArray
     tau_rate_rad_s: float
 
+    def kernel_arguments(
+        self,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, float]:
+        """(q, psi, P, G, H, d tau/dt) as the compiled kernels take them: contiguous arrays."""
+        arrays = (self.q_per_m, self.psi_rad, self.p_m_s, self.g_m_s, self.h_m_s)
+        q, psi, p, g, h = (np.ascontiguousarray(a, dtype=float) for a in arrays)
+        return q, psi, p, g, h, float(self.tau_rate_rad_s)
+
 
 def velocity_coefficients(landscape: Landscape, body: Undulator) -> VelocityCoefficients:
     """The closed-form coefficients of the center-of-mass velocity (see `VelocityCoefficients`)."""
@@ -479,17 +487,11 @@ def bending_moments_compiled(
     wavenumbers = landscape.wavenumbers_per_m
     x = np.ascontiguousarray(x_m, dtype=float)
     out = np.empty((*x.shape, n))
-    c = coefficients
     joint_torques(
         x,
         np.ascontiguousarray(t_s, dtype=float),
         np.ascontiguousarray(wave_phase_rad, dtype=float),
-        np.ascontiguousarray(c.q_per_m),
-        np.ascontiguousarray(c.psi_rad),
-        np.ascontiguousarray(c.p_m_s),
-        np.ascontiguousarray(c.g_m_s),
-        np.ascontiguousarray(c.h_m_s),
-        float(c.tau_rate_rad_s),
+        *coefficients.kernel_arguments(),
         np.ascontiguousarray(landscape.amplitudes, dtype=float),
         body.omega_rad_s,
         k,
