@@ -1,7 +1,9 @@
 """The compiled travel-distance fit is scipy's fit, operation for operation.
 
 The reference is the likelihood written with NumPy and scipy.special, searched by
-scipy.optimize.minimize(method="Nelder-Mead"): the kernel must give the same bits.
+scipy.optimize.minimize(method="Nelder-Mead"): the kernel must give the same bits wherever
+NumPy's power is the C library's (everywhere but SIMD builds such as AVX-512, where it must
+agree to round-off).
 """
 
 from __future__ import annotations
@@ -16,6 +18,22 @@ from undulate.metrics import _fit_kernel
 from undulate.metrics.ensemble import ALPHA_BOUNDS
 
 LOG_ALPHA_RANGE = np.array([math.log(bound) for bound in ALPHA_BOUNDS])
+
+
+def _numpy_power_is_libm() -> bool:
+    """Whether NumPy's float64 power is the C library's here (not a SIMD library's, as on AVX-512).
+
+    The kernel calls the C library's pow; where NumPy does too, the two agree to the bit.
+    """
+    rng = np.random.default_rng(0)
+    z = rng.uniform(0.0, 50.0, 4096)
+    return all(
+        np.array_equal(np.power(z, a), [math.pow(v, a) for v in z]) for a in (0.37, 1.9, 7.3)
+    )
+
+
+#: Bit for bit where NumPy's power is the C library's; else round-off apart (a few ulp per term).
+EXACT = _numpy_power_is_libm()
 
 
 def reference_nll(y, theta, log_sigma, log_alpha):
@@ -64,7 +82,10 @@ def test_the_likelihood_is_numpys_to_the_bit():
             got = _fit_kernel.negative_log_likelihood(
                 y, theta, log_sigma, log_alpha, scratch, _fit_kernel.SPECIAL
             )
-            assert got == expected, (name, theta, log_sigma, log_alpha)
+            if EXACT:
+                assert got == expected, (name, theta, log_sigma, log_alpha)
+            else:
+                assert got == pytest.approx(expected, rel=1e-12), (name, theta, log_sigma)
 
 
 @pytest.mark.parametrize("shape", ["bell", "decay", "spike"])
@@ -90,5 +111,9 @@ def test_the_search_is_scipys_nelder_mead(shape, free_alpha):
     vertex, value = _fit_kernel.nelder_mead(
         y, start, log_alpha, LOG_ALPHA_RANGE, 1e-7, 1e-9, 4000, _fit_kernel.SPECIAL
     )
-    assert value == expected.fun
-    np.testing.assert_array_equal(vertex, expected.x)
+    if EXACT:
+        assert value == expected.fun
+        np.testing.assert_array_equal(vertex, expected.x)
+    else:  # round-off can move the last steps of the search, within its tolerances
+        assert value == pytest.approx(expected.fun, rel=1e-9)
+        np.testing.assert_allclose(vertex, expected.x, atol=1e-5)
