@@ -247,9 +247,10 @@ class StretchedExponentialFit:
     def pdf(self, d_lambda: FloatArray) -> FloatArray:
         """The fitted density [1/wavelength] at D (zero below `lower_lambda`); the dashed curves."""
         d = np.asarray(d_lambda, dtype=float)
-        log_density = _log_density(d, self.D0_lambda, self.scale_lambda, self.alpha) - _log_mass(
-            self.lower_lambda, self.D0_lambda, self.scale_lambda, self.alpha
+        log_mass = _fit_kernel.log_mass(
+            self.lower_lambda, self.D0_lambda, self.scale_lambda, self.alpha, _fit_kernel.SPECIAL[1]
         )
+        log_density = _log_density(d, self.D0_lambda, self.scale_lambda, self.alpha) - log_mass
         return np.where(d >= self.lower_lambda, np.exp(log_density), 0.0)
 
 
@@ -257,14 +258,6 @@ def _log_density(d: FloatArray, d0: float, scale: float, alpha: float) -> FloatA
     """Log of the generalized normal density alpha/(2 s Gamma(1/alpha)) exp(-|(d - D0)/s|^alpha)."""
     z = np.abs((d - d0) / scale)
     return math.log(alpha / (2.0 * scale)) - special.gammaln(1.0 / alpha) - z**alpha
-
-
-def _log_mass(lower: float, d0: float, scale: float, alpha: float) -> float:
-    """Log of the generalized normal's probability above `lower` (upper tail computed directly)."""
-    z = (lower - d0) / scale
-    tail = 0.5 * special.gammaincc(1.0 / alpha, abs(z) ** alpha)
-    mass = tail if z >= 0 else 1.0 - tail
-    return math.log(mass) if mass > 0 else -math.inf
 
 
 #: log alpha's search range (the free fit clips its third coordinate to it).

@@ -402,6 +402,19 @@ def _joint_integrals(kappa_per_m: float, length_m: float, n_joints: int) -> NDAr
     return integrals
 
 
+def _arm_integrals(
+    body: Undulator,
+) -> tuple[FloatArray, NDArray[np.complex128], NDArray[np.complex128]]:
+    """Per joint: L/2 - s_m, int_{s_m}^{L/2} e^{iks} ds = (e^{ikL/2} - e^{iks_m})/ik, e^{iks_m}.
+
+    What the lateral arm of the axial drag, int (sin(theta) - sin(theta_m)) ds, needs.
+    """
+    k, length = body.k_per_m, body.length_m
+    joints = body.joint_positions_m()
+    joint_phase = np.exp(1j * k * joints)
+    return length / 2.0 - joints, (np.exp(0.5j * k * length) - joint_phase) / (1j * k), joint_phase
+
+
 def bending_moments_closed_form(
     landscape: Landscape,
     body: Undulator,
@@ -437,7 +450,6 @@ def bending_moments_closed_form(
         shape x_m.shape + (N,), column 0 the joint nearest the head.
     """
     k, omega, length = body.k_per_m, body.omega_rad_s, body.length_m
-    joints = body.joint_positions_m()
     x = np.asarray(x_m, dtype=float)
     velocity = np.broadcast_to(np.asarray(u_m_s, dtype=float), x.shape)[..., None]
     phase = np.asarray(wave_phase_rad, dtype=float)[..., None]
@@ -454,10 +466,8 @@ def bending_moments_closed_form(
         plus = _joint_integrals(float(q_j + k), length, n)
         minus = _joint_integrals(float(q_j - k), length, n)
         weighted = weighted + 0.5 * a_j * np.imag(v * u * plus + v * np.conj(u) * minus)
-    # int (sin(theta) - sin(theta_m)) ds; int_{s_m}^{L/2} e^{iks} ds = (e^{ikL/2} - e^{iks_m})/ik
-    arm = length / 2.0 - joints
-    along = (np.exp(0.5j * k * length) - np.exp(1j * k * joints)) / (1j * k)
-    lateral = np.imag(u * along) - arm * np.imag(u * np.exp(1j * k * joints))
+    arm, along, joint_phase = _arm_integrals(body)
+    lateral = np.imag(u * along) - arm * np.imag(u * joint_phase)
     slip = omega - k * velocity
     return (
         -drag_coefficient_N_s_per_m2
@@ -483,7 +493,7 @@ def bending_moments_compiled(
     from undulate.backends.rft._torque_kernel import joint_torques
 
     k, length, n = body.k_per_m, body.length_m, body.n_joints
-    joints = body.joint_positions_m()
+    arm, along, joint_phase = _arm_integrals(body)
     wavenumbers = landscape.wavenumbers_per_m
     x = np.ascontiguousarray(x_m, dtype=float)
     out = np.empty((*x.shape, n))
@@ -498,9 +508,9 @@ def bending_moments_compiled(
         np.ascontiguousarray(_joint_integrals(k, length, n)),
         np.array([_joint_integrals(float(q + k), length, n) for q in wavenumbers]).reshape(-1, n),
         np.array([_joint_integrals(float(q - k), length, n) for q in wavenumbers]).reshape(-1, n),
-        (np.exp(0.5j * k * length) - np.exp(1j * k * joints)) / (1j * k),
-        np.exp(1j * k * joints),
-        length / 2.0 - joints,
+        along,
+        joint_phase,
+        arm,
         -drag_coefficient_N_s_per_m2 * body.amplitude_m,
         out,
     )
