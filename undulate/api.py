@@ -356,7 +356,9 @@ def _complete(
 
     from undulate.execution import RunInterrupted, execute, plan_shards
     from undulate.execution.progress import RunProgress
+    from undulate.results import metrics_module
 
+    metrics = metrics_module()
     with store:
         store.note(**execution.as_dict())
         tables: dict[int, _ConfigTables] = {}  # built when a configuration completed
@@ -365,6 +367,9 @@ def _complete(
             left = store.missing(config.index)
             if left:
                 missing[config.index] = set(left)
+        # The workers compute each shard's per-trial rows; a configuration run whole in this
+        # call, every shard with its rows, gets its tables from them instead of from the store.
+        rows = _ShardRows(store, missing, metrics)
         tasks = itertools.chain.from_iterable(
             plan_shards(
                 backend,
@@ -373,6 +378,7 @@ def _complete(
                 store.shard_size,
                 store.shard_metadata(store.configurations[index]),
                 watch_options,
+                rows.summarize,
             )
             for index, left in missing.items()
         )
@@ -401,12 +407,13 @@ def _complete(
                             result.payload,
                         )
                         bar.advance(len(result.trial_indices), result.n_failed)
+                        rows.add(result.config_index, result.summary)
                         remaining = missing[result.config_index]
                         remaining.difference_update(result.trial_indices)
                         if not remaining:
                             config = store.configurations[result.config_index]
                             built = _config_complete(
-                                store, config, bar, progress, on_config_complete
+                                store, config, bar, progress, on_config_complete, rows
                             )
                             if built is not None:
                                 tables[config.index] = built
@@ -427,12 +434,41 @@ def _complete(
 _ConfigTables = tuple["pd.DataFrame", "pd.DataFrame"]
 
 
+class _ShardRows:
+    """The per-trial rows the workers send back, by configuration, until it completes."""
+
+    def __init__(self, store: RunStore, missing: dict[int, set[int]], metrics: Any) -> None:
+        # a metrics module without per-shard rows (a test's stand-in): tables from the store
+        self.summarize = getattr(metrics, "trial_rows", None)
+        self._metrics = metrics
+        self._parts: dict[int, list[Any]] = {}
+        # only a configuration with nothing stored before this call is summarized whole here
+        self._whole = {
+            index for index, left in missing.items() if len(left) == store.scenario.trials.count
+        }
+
+    def add(self, config_index: int, summary: Any) -> None:
+        if summary is None:  # a shard without rows: this configuration's tables read the store
+            self._whole.discard(config_index)
+        elif config_index in self._whole:
+            self._parts.setdefault(config_index, []).append(summary)
+
+    def tables(self, config: Configuration) -> _ConfigTables | None:
+        """The configuration's tables from its shards' rows, or None where they are not all here."""
+        parts = self._parts.pop(config.index, None)
+        if self.summarize is None or config.index not in self._whole or parts is None:
+            return None
+        built: _ConfigTables = self._metrics.tables_from_trial_rows([(config, parts)])
+        return built
+
+
 def _config_complete(
     store: RunStore,
     config: Configuration,
     bar: RunProgress,
     progress: bool,
     callback: ConfigCallback | None,
+    shard_rows: _ShardRows,
 ) -> _ConfigTables | None:
     """Report a configuration whose every trial is now stored; its table rows, if built.
 
@@ -443,6 +479,7 @@ def _config_complete(
 
     from undulate.results import metrics_module, outcome_count_row
 
+    built = shard_rows.tables(config)
     counts: Counter[str] = Counter()
     for record in store.records:
         if record.config_index == config.index:
@@ -451,15 +488,15 @@ def _config_complete(
         if progress:
             shown = ", ".join(f"{n} {outcome}" for outcome, n in sorted(counts.items()))
             bar.print(f"configuration {config.index} ({config.label()}): {shown}")
-        return None
+        return built
     import pandas as pd
 
     rows = pd.DataFrame([outcome_count_row(config, counts)])
-    built = None
     metrics = metrics_module()
-    if metrics is not None:
-        per_trial, rows = metrics.build_tables([(config, store.trajectories(config.index))])
-        built = (per_trial, rows)
+    if built is None and metrics is not None:
+        built = metrics.build_tables([(config, store.trajectories(config.index))])
+    if built is not None:
+        rows = built[1]
     callback(config, rows)
     return built
 

@@ -272,6 +272,38 @@ def encode_trajectories(
     return buffer.getvalue()
 
 
+def as_read_back(trajectories: Sequence[Trajectory]) -> list[Trajectory]:
+    """The trajectories as a file of them reads back, without writing or reading one.
+
+    Each channel is rounded to the dtype `encode_trajectories` stores it in (chosen over the
+    whole file, as it chooses), and the attrs go through the same JSON. So whatever is computed
+    from these records (the metrics' per-trial rows, on a worker) equals what a reader of the
+    stored shard computes.
+    """
+    n_samples = [t.n_samples for t in trajectories]
+    ends = np.cumsum(n_samples)
+    rows = [slice(int(end - n), int(end)) for n, end in zip(n_samples, ends, strict=True)]
+    stored: dict[str, np.ndarray[Any, Any]] = {}
+    for name in ("time_s", *CHANNELS):
+        values = _concatenated(name, trajectories, int(ends[-1]) if len(ends) else 0)
+        if values is not None:
+            with np.errstate(over="ignore"):
+                kept = _stored_as(np.asarray(values, dtype=np.float64), CHANNEL_INFO[name][2])
+            stored[name] = np.asarray(kept, dtype=np.float64)
+    return [
+        Trajectory(
+            time_s=stored["time_s"][rows[k]],
+            outcome=trajectory.outcome,
+            reason=str(trajectory.reason),
+            wavelength_m=float(trajectory.wavelength_m),
+            period_s=float(trajectory.period_s),
+            attrs=json.loads(to_json(trajectory.attrs)),
+            **{name: stored[name][rows[k]] for name in trajectory.channels},
+        )
+        for k, trajectory in enumerate(trajectories)
+    ]
+
+
 #: CPU time gzip level 1 with byte shuffling takes per MB of float32 channel data [s]
 #: (measured on the project's 2-core machine: 378 ms for 8.2 MB of RFT channels).
 GZIP_S_PER_MB = 0.046

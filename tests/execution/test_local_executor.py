@@ -175,3 +175,25 @@ def test_the_dask_task_sandbox_survives_its_child_dying_and_blames_only_that_tri
 
 def clean_outcomes(clean, config_index):
     return tuple(clean[config_index, t].outcome.value for t in range(4))
+
+
+def rows_of(config, records):
+    """A summary: each record's trial index and its first stored x (a module-level function)."""
+    return [(r.attrs["trial_index"], float(r.com_m[0, 0])) for r in records]
+
+
+def fails_to_summarize(config, records):
+    raise ValueError("no summary")
+
+
+def test_a_shard_is_summarized_as_stored_and_a_failing_summary_is_left_out(tmp_path):
+    (config, _) = configs()
+    (task,) = plan_shards(ToyBackend, config, range(4), 4, summarize=rows_of)
+    result = run_shard(task)
+    stored = decode(result, tmp_path)
+    assert result.summary == [(r.attrs["trial_index"], float(r.com_m[0, 0])) for r in stored]
+    (task,) = plan_shards(ToyBackend, config, range(4), 4, summarize=fails_to_summarize)
+    result = run_shard(task)
+    assert result.summary is None and len(decode(result, tmp_path)) == 4
+    (task,) = plan_shards(ToyBackend, config, range(4), 4)
+    assert run_shard(task).summary is None

@@ -155,3 +155,31 @@ def test_compression_is_chosen_when_it_costs_a_tenth_of_the_compute_time_or_less
     gzip_s = GZIP_S_PER_MB * megabytes
     assert compression_pays(records, compute_s=10.0 * gzip_s)
     assert not compression_pays(records, compute_s=9.0 * gzip_s)
+
+
+def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
+    """The worker's metrics see the shard as a reader of the run will (float32, JSON attrs)."""
+    from undulate.trajectory_format import as_read_back
+
+    rng = np.random.default_rng(5)
+    ordinary = full_trajectory(rng, trial_index=0)
+    huge = full_trajectory(rng, n=50, trial_index=1)
+    huge.joint_torques_Nm[3, 2] = 1e300  # one finite value beyond float32: the file keeps float64
+    huge.body_points_m = None  # an absent channel stays absent
+    for shard in ([ordinary], [ordinary, huge]):
+        path = tmp_path / "shard.h5"
+        path.write_bytes(encode_trajectories(shard, compress=False))
+        for seen, read in zip(as_read_back(shard), read_trajectories(path), strict=True):
+            assert seen.channels == read.channels and seen.attrs == read.attrs
+            assert list(seen.attrs) == list(read.attrs)  # the same key order, too
+            for name in ("time_s", *seen.channels):
+                np.testing.assert_array_equal(getattr(seen, name), getattr(read, name))
+                assert getattr(seen, name).dtype == getattr(read, name).dtype
+            assert (seen.outcome, seen.reason, seen.period_s) == (
+                read.outcome,
+                read.reason,
+                read.period_s,
+            )
+    given = ordinary.joint_torques_Nm[3, 2]
+    assert as_read_back([ordinary])[0].joint_torques_Nm[3, 2] != given  # float32
+    assert as_read_back([ordinary, huge])[0].joint_torques_Nm[3, 2] == given  # float64

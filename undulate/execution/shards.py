@@ -12,15 +12,22 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from undulate.backends.base import Backend
 from undulate.scenario import Configuration, TrialSpec
-from undulate.store.format import compression_pays, encode_trajectories, failed_trajectory
+from undulate.store.format import (
+    as_read_back,
+    compression_pays,
+    encode_trajectories,
+    failed_trajectory,
+)
 from undulate.trajectory import Trajectory
 
 _REASON_CHARS = 300
+
+Summarize = Callable[[Configuration, Sequence[Trajectory]], Any]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,6 +41,9 @@ class ShardTask:
     #: Backend options that change how a trial is watched, never its result (Drake's
     #: ``visualize``): set on the instance, kept out of the stored scenario.
     watch_options: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: summarize(config, records): what the worker sends back beside the shard (picklable,
+    #: importable by its module path); None on the result where it raised.
+    summarize: Summarize | None = None
 
     @property
     def key(self) -> str:
@@ -55,6 +65,7 @@ class ShardResult:
     reasons: tuple[str, ...]
     payload: bytes
     compute_s: float  # wall time the worker spent in the backend [s]
+    summary: Any = None  # the task's summarize(config, records), if it has one and it worked
 
     @property
     def n_failed(self) -> int:
@@ -69,6 +80,7 @@ def plan_shards(
     shard_size: int,
     metadata: dict[str, Any] | None = None,
     watch_options: dict[str, Any] | None = None,
+    summarize: Summarize | None = None,
 ) -> list[ShardTask]:
     """Group trials into shards aligned on multiples of `shard_size`.
 
@@ -81,7 +93,14 @@ def plan_shards(
     for index in sorted(set(trial_indices)):
         blocks.setdefault(index // shard_size, []).append(TrialSpec(config.index, index, seed))
     return [
-        ShardTask(backend, config, tuple(trials), dict(metadata or {}), dict(watch_options or {}))
+        ShardTask(
+            backend,
+            config,
+            tuple(trials),
+            dict(metadata or {}),
+            dict(watch_options or {}),
+            summarize,
+        )
         for _, trials in sorted(blocks.items())
     ]
 
@@ -224,4 +243,18 @@ def _result(
         reasons=tuple(r.reason for r in records),
         payload=payload,
         compute_s=compute_s,
+        summary=_summary(task, records),
     )
+
+
+def _summary(task: ShardTask, records: list[Trajectory]) -> Any:
+    """The task's summary of its records as the shard stores them; None on error.
+
+    On error the caller summarizes the stored shard instead.
+    """
+    if task.summarize is None:
+        return None
+    try:
+        return task.summarize(task.config, as_read_back(records))
+    except Exception:  # the shard is stored either way; its summary can be made from it
+        return None

@@ -7,7 +7,9 @@ trapping episodes, the head-torque spectrum and P_broad/P_0, joint tracking and 
 frequency. Per configuration (`configuration_metrics`): <D> per period, the termination
 probability, the MSD exponent, the stretched-exponential alpha of the distribution of D with its
 interval, P_broad/P_0 across trials. `build_tables` makes both tables of a run (the store
-writes them: `undulate.store.tables`). Definitions and choices: docs/metrics.md.
+writes them: `undulate.store.tables`); `trial_rows` is its per-trial half, which a worker
+computes beside the shard it ran, and `tables_from_trial_rows` the rest. Definitions and
+choices: docs/metrics.md.
 """
 
 from undulate.metrics.base import (
@@ -32,12 +34,15 @@ from undulate.metrics.tables import (
     SUMMARY_COLUMNS,
     TABLES_VERSION,
     TRIAL_COLUMNS,
+    TrialRows,
     build_tables,
     configuration_metrics,
     metric_plugins,
     protocol_duration_s,
     summary_table,
+    tables_from_trial_rows,
     trial_metrics,
+    trial_rows,
 )
 from undulate.metrics.timebase import gait_frequency_Hz, gait_period
 from undulate.metrics.tracking import JointTracking, joint_tracking, trajectory_tracking
@@ -66,6 +71,7 @@ __all__ = [
     "TorqueSpectrum",
     "TravelDistance",
     "TrialMetric",
+    "TrialRows",
     "after_transient",
     "backward_motion_events",
     "build_tables",
@@ -83,10 +89,12 @@ __all__ = [
     "protocol_duration_s",
     "start_transient_s",
     "summary_table",
+    "tables_from_trial_rows",
     "torque_spectrum",
     "trajectory_tracking",
     "trapping_episodes",
     "travel_distance",
     "travel_distance_fit",
     "trial_metrics",
+    "trial_rows",
 ]

@@ -8,6 +8,7 @@ Every quantity a trajectory cannot support is NaN, and the row's `undefined` col
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import warnings
@@ -702,6 +703,43 @@ def configuration_metrics(
     return _configuration_row(trial_rows, traces, duration_periods, metric_plugins(plugins))
 
 
+@dataclasses.dataclass(frozen=True)
+class TrialRows:
+    """Per-trial rows of some trials of one configuration, with their MSD position traces.
+
+    What a worker computes beside the shard it ran (`trial_rows`), so that the process writing
+    the run builds the tables from these rows and never reads the trajectories back.
+    """
+
+    config_index: int
+    rows: tuple[dict[str, Any], ...]  # each row starts with trial_index
+    traces: tuple[PositionTrace | None, ...]
+
+    @property
+    def first_trial(self) -> int:
+        """The smallest trial index of these rows (-1 if none): the parts' order in a table."""
+        return min((int(row["trial_index"]) for row in self.rows), default=-1)
+
+
+def trial_rows(
+    config: Configuration,
+    trajectories: Iterable[Trajectory],
+    *,
+    plugins: Mapping[str, Plugin] | None = None,
+) -> TrialRows:
+    """The per-trial rows and traces `build_tables` computes for these trials of `config`."""
+    return _trial_rows(config, trajectories, metric_plugins(plugins))
+
+
+def _trial_rows(
+    config: Configuration, trajectories: Iterable[Trajectory], plugins: Sequence[tuple[str, Plugin]]
+) -> TrialRows:
+    found = _configuration_trial_rows(config, trajectories, protocol_duration_s(config), plugins)
+    return TrialRows(
+        config.index, tuple(row for row, _ in found), tuple(trace for _, trace in found)
+    )
+
+
 def build_tables(
     groups: Iterable[tuple[Configuration, Iterable[Trajectory]]],
     *,
@@ -714,20 +752,44 @@ def build_tables(
     sorted by (config_index, trial_index). `plugins` defaults to every registered metric plugin.
     """
     chosen = metric_plugins(plugins)
-    trial_rows: list[dict[str, Any]] = []
+    return _tables(
+        ((config, [_trial_rows(config, trajectories, chosen)]) for config, trajectories in groups),
+        chosen,
+    )
+
+
+def tables_from_trial_rows(
+    groups: Iterable[tuple[Configuration, Sequence[TrialRows]]],
+    *,
+    plugins: Mapping[str, Plugin] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """`build_tables` from the `trial_rows` of each configuration's parts (its shards).
+
+    The parts are taken in order of their first trial, as `build_tables` reads a run's
+    trajectories, so the ensemble sums add the same numbers in the same order.
+    """
+    return _tables(groups, metric_plugins(plugins))
+
+
+def _tables(
+    groups: Iterable[tuple[Configuration, Sequence[TrialRows]]],
+    plugins: Sequence[tuple[str, Plugin]],
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    trial_table: list[dict[str, Any]] = []
     config_rows: list[dict[str, Any]] = []
     sweep: list[str] = []
-    for config, trajectories in groups:
+    for config, parts in groups:
         duration_s = protocol_duration_s(config)
         transients_s = []
         identity = {"config_index": config.index, **config.values}
         sweep = sweep or list(config.values)
         rows, traces = [], []
-        for row, trace in _configuration_trial_rows(config, trajectories, duration_s, chosen):
-            if math.isfinite(row["start_transient_s"]):
-                transients_s.append(float(row["start_transient_s"]))
-            rows.append({**identity, **row})
-            traces.append(trace)
+        for part in sorted(parts, key=lambda part: part.first_trial):
+            for row, trace in zip(part.rows, part.traces, strict=True):
+                if math.isfinite(row["start_transient_s"]):
+                    transients_s.append(float(row["start_transient_s"]))
+                rows.append({**identity, **row})
+                traces.append(trace)
         frame = pd.DataFrame(
             rows,
             columns=_union_columns(
@@ -738,12 +800,14 @@ def build_tables(
         transient_s = max(transients_s, default=0.0)
         duration_periods = (duration_s - transient_s) / config.period_s
         config_rows.append(
-            {**identity, **_configuration_row(frame, traces, duration_periods, chosen)}
+            {**identity, **_configuration_row(frame, traces, duration_periods, plugins)}
         )
-        trial_rows.extend(rows)
+        trial_table.extend(rows)
     per_trial = pd.DataFrame(
-        trial_rows,
-        columns=_union_columns(trial_rows, ["config_index", "trial_index", *sweep, *TRIAL_COLUMNS]),
+        trial_table,
+        columns=_union_columns(
+            trial_table, ["config_index", "trial_index", *sweep, *TRIAL_COLUMNS]
+        ),
     )
     per_config = pd.DataFrame(
         config_rows, columns=_union_columns(config_rows, ["config_index", *sweep, *CONFIG_COLUMNS])
