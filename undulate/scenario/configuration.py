@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import itertools
 import math
 from collections.abc import Iterator, Sequence
@@ -90,7 +91,7 @@ class TrialSpec:
 
         return np.random.SeedSequence(entropy=self.run_seed, spawn_key=(self.trial_index,))
 
-    @property
+    @functools.cached_property
     def seed(self) -> int:
         """A 64-bit integer that identifies the trial's random stream (for the record)."""
         import numpy as np

@@ -43,8 +43,8 @@ class ShardRecord:
     sha256: str | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """The manifest entry."""
-        return dataclasses.asdict(self)
+        """The manifest entry (its lists shared, not copied: the manifest is dumped at once)."""
+        return {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
 
 
 def shard_file(config_index: int, first_trial: int) -> str:

@@ -250,6 +250,7 @@ class RFTBackend(Backend[RFTOptions]):
         finite = np.asarray(np.isfinite(x_rec).all(axis=0), dtype=bool)
         channels = self._channels(config, model, time_s, x_rec[:, finite].T, wave_phase[finite])
         shared = self._attrs(model)
+        localization = self._localization(time_s, x_rec.T, model.body)
         result = []
         for i, trial in enumerate(trials):
             if finite[i]:
@@ -260,7 +261,7 @@ class RFTBackend(Backend[RFTOptions]):
                     reason="time_limit",
                     wavelength_m=model.body.wavelength_m,
                     period_s=model.body.period_s,
-                    attrs={**shared, **self._localization(time_s, x_rec[:, i], model.body)},
+                    attrs={**shared, **localization[i]},
                     **{name: values[row] for name, values in channels.items()},
                 )
             else:
@@ -389,8 +390,10 @@ class RFTBackend(Backend[RFTOptions]):
         assert all(values.shape[:2] == (n, n_samples) for values in fields.values())
         return fields
 
-    def _localization(self, time_s: np.ndarray, x_m: np.ndarray, body: Undulator) -> dict[str, Any]:
-        """Whether and when the localization rule fires on the whole simulated record.
+    def _localization(
+        self, time_s: np.ndarray, x_m: np.ndarray, body: Undulator
+    ) -> list[dict[str, Any]]:
+        """Whether and when the localization rule fires on each whole record (x_m: (n, T)).
 
         ``rft_first_localization_s``: first time the net advance over the rule's window falls
         below its threshold (a backward event or a transient trap), or None.
@@ -401,10 +404,18 @@ class RFTBackend(Backend[RFTOptions]):
         window_s = rule.window_cycles * body.period_s
         threshold_m = rule.min_progress_wavelengths * body.wavelength_m
         if time_s[-1] - time_s[0] < window_s - 1e-9:
-            return {"rft_localized": None, "rft_first_localization_s": None}
-        # The same test as TrappedRule.first_trigger, applied to every sample.
+            return [{"rft_localized": None, "rft_first_localization_s": None}] * len(x_m)
+        # The same test as TrappedRule.first_trigger, applied to every sample of every trial.
         past = np.searchsorted(time_s, time_s - window_s, side="right") - 1
         valid = (time_s - time_s[0] >= window_s - 1e-9) & (past >= 0)
-        stuck = valid & (x_m - x_m[np.clip(past, 0, None)] < threshold_m)
-        first = float(time_s[np.argmax(stuck)]) if stuck.any() else None
-        return {"rft_localized": bool(stuck[-1]), "rft_first_localization_s": first}
+        with np.errstate(invalid="ignore"):
+            stuck = valid & (x_m - x_m[:, np.clip(past, 0, None)] < threshold_m)
+        fired = stuck.any(axis=1)
+        first = time_s[np.argmax(stuck, axis=1)]
+        return [
+            {
+                "rft_localized": bool(row[-1]),
+                "rft_first_localization_s": float(at) if any_ else None,
+            }
+            for row, any_, at in zip(stuck, fired, first, strict=True)
+        ]
