@@ -34,11 +34,12 @@ trials:
 recording:
   # 40 samples per period: the torque spectrum's 0-5 f band needs more than 10.
   rate_Hz: 20
-  # What the metrics and the viewers use: the center of mass (travel, traps, MSD), the body
-  # points (`undulate view` draws the modules) and the joint torques (the head-torque
-  # spectrum). The joint angles of the prescribed shape are not stored. The fastest sweeps
-  # leave out the body points too: recording.channels=[com_m,joint_torques_Nm].
-  channels: [com_m, body_points_m, joint_torques_Nm]
+  # What the metrics use: the center of mass (travel, traps, MSD) and the joint torques (the
+  # head-torque spectrum). The body follows the prescribed wave, so its points and joint
+  # angles are functions of the center's path: `undulate view` and the report rebuild them
+  # from it (RFTBackend.derived_channels) instead of storing three times the data. To store
+  # them anyway: recording.channels=[com_m,body_points_m,joint_torques_Nm].
+  channels: [com_m, joint_torques_Nm]
 sweep:
   axes:
     - parameter: terrain.gamma_over_delta

@@ -195,12 +195,15 @@ class CombinedRuns:
         trajectory.attrs["config_index"] = config_index
         return trajectory
 
-    def trajectory(self, config_index: int, trial_index: int) -> Trajectory:
-        """One stored trajectory, read from the part that holds it."""
+    def trajectory(
+        self, config_index: int, trial_index: int, *, derived: bool = False
+    ) -> Trajectory:
+        """One stored trajectory, read from the part that holds it (`derived`: as RunResults)."""
         if config_index not in self._origin:
             raise KeyError(f"{self.run_dir}: no configuration {config_index} in the combination")
         part, original = self._origin[config_index]
-        return self._relabel(part.trajectory(original, trial_index), config_index)
+        found = part.trajectory(original, trial_index, derived=derived)
+        return self._relabel(found, config_index)
 
     def trajectories(self, config_index: int) -> Iterator[Trajectory]:
         """The stored trajectories of one configuration, in trial order."""

@@ -206,14 +206,46 @@ class RunResults:
 
         return to_xarray(self)
 
-    def trajectory(self, config_index: int, trial_index: int) -> Trajectory:
-        """One stored trajectory, read from its shard file."""
+    def trajectory(
+        self, config_index: int, trial_index: int, *, derived: bool = False
+    ) -> Trajectory:
+        """One stored trajectory, read from its shard file.
+
+        `derived`: also the channels the run's backend rebuilds from the record
+        (`Backend.derived_channels`: RFT's prescribed body points), named in
+        ``attrs["derived_channels"]``; for the viewers, never for the metrics, which see what
+        was recorded.
+        """
         record = self._where.get((config_index, trial_index))
         if record is None:
             raise KeyError(
                 f"{self.run_dir}: no stored trial {trial_index} of configuration {config_index}"
             )
-        return read_shard(self.run_dir, record, [trial_index])[0]
+        trajectory = read_shard(self.run_dir, record, [trial_index])[0]
+        return self._with_derived(config_index, trajectory) if derived else trajectory
+
+    def _with_derived(self, config_index: int, trajectory: Trajectory) -> Trajectory:
+        import dataclasses
+
+        from undulate import registry
+
+        try:
+            backend = registry.get("backends", self.backend)
+        except registry.UnknownPluginError:  # a run of a backend not installed here
+            return trajectory
+        config = self.configurations[config_index]
+        try:
+            extra = backend.for_configuration(config).derived_channels(config, trajectory)
+        except Exception as error:  # drawing aids only: the record stands without them
+            warnings.warn(
+                f"{self.backend} cannot rebuild the channels this record lacks: {error}",
+                stacklevel=3,
+            )
+            return trajectory
+        if not extra:
+            return trajectory
+        attrs = {**trajectory.attrs, "derived_channels": sorted(extra)}
+        return dataclasses.replace(trajectory, attrs=attrs, **extra)
 
     def trajectories(self, config_index: int) -> Iterator[Trajectory]:
         """The stored trajectories of one configuration, in trial order, one shard at a time."""

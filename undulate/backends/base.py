@@ -113,6 +113,16 @@ class Backend(abc.ABC, Generic[OptionsT]):
         """Run several trials of one configuration; override to vectorize."""
         return [self.run_trial(config, trial) for trial in trials]
 
+    def derived_channels(self, config: Configuration, trajectory: Trajectory) -> dict[str, Any]:
+        """Channels this backend rebuilds from a stored record that lacks them (default: none).
+
+        For a backend whose shape is prescribed (RFT: the body follows the wave exactly), the
+        body points are a function of the center's path, so a scenario need not store them:
+        the viewers ask for them here (`RunResults.trajectory(..., derived=True)`). Each value
+        is a (T, ...) array on the record's time base.
+        """
+        return {}
+
 
 def get_backend(name: str) -> type[Backend]:
     """The backend class registered as `name`."""

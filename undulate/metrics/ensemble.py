@@ -13,7 +13,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import optimize, special
+from scipy import special
 
 from undulate.metrics import _fit_kernel
 from undulate.metrics.base import MetricUndefined
@@ -307,6 +307,8 @@ def travel_distance_fit(
     The interval is the profile likelihood's:
     {alpha : 2 (max log L - max over D0, s of log L(alpha)) <= chi2_1 quantile at `confidence`}.
     """
+    from scipy.optimize import brentq  # here: the workers, which never fit, skip its import
+
     d = np.asarray(distances_lambda, dtype=float)
     d = d[np.isfinite(d)]
     if d.size < MIN_FIT_SAMPLES:
@@ -341,7 +343,7 @@ def travel_distance_fit(
         while (direction * (bound - inner)) > 1e-12:
             outer = min(max(inner + direction * step, min(inner, bound)), max(inner, bound))
             if excess(outer) > 0:
-                end = optimize.brentq(excess, min(inner, outer), max(inner, outer), xtol=1e-4)
+                end = brentq(excess, min(inner, outer), max(inner, outer), xtol=1e-4)
                 break
             inner, step = outer, step * 2.0
         ends.append(end)

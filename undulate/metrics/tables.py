@@ -13,10 +13,9 @@ import functools
 import math
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from undulate import registry
 from undulate.metrics.base import (
@@ -55,6 +54,9 @@ from undulate.scenario.configuration import Configuration
 from undulate.termination.rules import TimeLimitRule
 from undulate.timeseries import typical_interval
 from undulate.trajectory import FloatArray, MissingChannelError, Outcome, Trajectory
+
+if TYPE_CHECKING:  # pandas is imported where tables are made: a worker's rows need none
+    import pandas as pd
 
 #: Built-in per-trial columns, in table order (after config_index, trial_index and the sweep).
 TRIAL_COLUMNS = (
@@ -553,6 +555,8 @@ def trial_metrics(
 
 def _stats(values: pd.Series) -> tuple[float, float, int]:
     """Mean, sample standard deviation (ddof 1) and count of the finite values."""
+    import pandas as pd
+
     finite = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
     finite = finite[np.isfinite(finite)]
     if finite.size == 0:
@@ -568,6 +572,8 @@ def _pooled_ratio(broad: pd.Series, narrow: pd.Series) -> tuple[float, float]:
     stationary torque (the mean of per-trial ratios carries a ratio bias that shrinks with the
     number of segments); its standard error needs two trials.
     """
+    import pandas as pd
+
     powers = np.column_stack(
         [pd.to_numeric(c, errors="coerce").to_numpy(dtype=float) for c in (broad, narrow)]
     )
@@ -587,6 +593,8 @@ def _configuration_row(
     duration_periods: float | None,
     plugins: Sequence[tuple[str, Plugin]],
 ) -> dict[str, Any]:
+    import pandas as pd
+
     row = _Row(CONFIG_COLUMNS)
     values = row.values
     outcomes = trial_rows["outcome"] if "outcome" in trial_rows else pd.Series(dtype=str)
@@ -656,6 +664,8 @@ def _configuration_row(
 def _plugin_configuration_columns(
     name: str, plugin: Plugin, rows: pd.DataFrame, row: _Row
 ) -> dict[str, Any]:
+    import pandas as pd
+
     per_configuration = getattr(plugin, "per_configuration", None)
     if per_configuration is not None:
         try:
@@ -775,6 +785,8 @@ def _tables(
     groups: Iterable[tuple[Configuration, Sequence[TrialRows]]],
     plugins: Sequence[tuple[str, Plugin]],
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    import pandas as pd
+
     trial_table: list[dict[str, Any]] = []
     config_rows: list[dict[str, Any]] = []
     sweep: list[str] = []

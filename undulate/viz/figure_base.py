@@ -54,8 +54,10 @@ class RunLike(Protocol):
     def per_config(self) -> pd.DataFrame:
         """One row per configuration (`undulate.metrics.CONFIG_COLUMNS`)."""
 
-    def trajectory(self, config_index: int, trial_index: int) -> Trajectory:
-        """One stored trajectory."""
+    def trajectory(
+        self, config_index: int, trial_index: int, *, derived: bool = False
+    ) -> Trajectory:
+        """One stored trajectory (`derived`: with the channels its backend rebuilds)."""
 
     def trajectories(self, config_index: int) -> Iterable[Trajectory]:
         """A configuration's stored trajectories."""
@@ -134,9 +136,11 @@ class FigureRun:
 
     @functools.cache  # noqa: B019
     def typical_trajectory(self, config_index: int) -> Trajectory | None:
-        """The typical trial's trajectory (None if every trial failed)."""
+        """The typical trial's trajectory, with its derived channels (None if all failed)."""
         trial = self.typical(config_index)
-        return None if trial is None else self.results.trajectory(config_index, trial)
+        if trial is None:
+            return None
+        return self.results.trajectory(config_index, trial, derived=True)
 
     def config_column(self, column: str) -> dict[int, float]:
         """Map config index -> the per-configuration column's value (NaN where absent)."""

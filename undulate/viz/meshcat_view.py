@@ -356,6 +356,11 @@ def view_trajectory(
                 f"the body points come from {source.replace('_', ' ')} (the log has no "
                 "positions): the shape is the one the angles imply, placed at the origin"
             )
+        if "body_points_m" in trajectory.attrs.get("derived_channels", ()):
+            notes.append(
+                f"the body points are rebuilt by the {trajectory.attrs.get('backend', '')} "
+                "backend from the stored center path (the run did not record them)"
+            )
         notes += _animate_modules(meshcat, trajectory, robot, indices, frame_times, fps)
     else:
         notes.append(
@@ -590,7 +595,7 @@ def _view_stored(
                 "not fail"
             )
     try:
-        trajectory = results.trajectory(config_index, trial_index)
+        trajectory = results.trajectory(config_index, trial_index, derived=True)
     except KeyError as error:
         raise ViewError(str(error.args[0]) if error.args else str(error)) from None
     title = (

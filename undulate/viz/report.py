@@ -116,7 +116,7 @@ def _animations(
             notes.append(f"configuration {config.index}: every trial failed; nothing to animate")
             continue
         on_step(f"animation of configuration {config.index}, trial {trial}")
-        trajectory = results.trajectory(config.index, trial)
+        trajectory = results.trajectory(config.index, trial, derived=True)
         name = f"config_{config.index:04d}_trial_{trial:06d}.html"
         title = f"{configuration_name(config)}, trial {trial}: {trajectory.outcome.value}"
         try:

@@ -46,10 +46,47 @@ def test_conformance_checks_pass_on_boulders_and_on_the_drag_landscape():
 
 def test_records_only_the_channels_the_scenario_asks_for():
     scenario = load_scenario(SCENARIOS[0], ["trials.count=2"])
-    assert scenario.recording.channels == ["com_m", "body_points_m", "joint_torques_Nm"]
+    assert scenario.recording.channels == ["com_m", "joint_torques_Nm"]
     config = configurations(scenario)[1]
     for record in RFTBackend.for_configuration(config).run_trials(config, trial_specs(config)):
-        assert record.channels == ("com_m", "body_points_m", "joint_torques_Nm")
+        assert record.channels == ("com_m", "joint_torques_Nm")
+
+
+def test_a_stored_record_without_the_body_gets_it_rebuilt_for_the_viewers(tmp_path):
+    """The golden scenario stores no body points; the viewers get the recorded ones back."""
+    from undulate import api
+
+    every = ["recording.channels=[com_m,body_points_m,joint_angles_rad,joint_torques_Nm]"]
+    runs = {}
+    for name, overrides in (("lean", []), ("full", every)):
+        api.run(
+            SCENARIOS[0],
+            "rft",
+            overrides=overrides,
+            trials=3,
+            workers=1,
+            out=tmp_path / name,
+            progress=False,
+        )
+        runs[name] = api.load(tmp_path / name)
+    for config_index in (0, 6):  # Gamma = 0 (locked) and Gamma/Delta = 1 (traps)
+        for trial in range(3):
+            lean = runs["lean"].trajectory(config_index, trial)
+            assert lean.body_points_m is None and "derived_channels" not in lean.attrs
+            rebuilt = runs["lean"].trajectory(config_index, trial, derived=True)
+            recorded = runs["full"].trajectory(config_index, trial)
+            assert rebuilt.attrs["derived_channels"] == ["body_points_m", "joint_angles_rad"]
+            np.testing.assert_array_equal(rebuilt.com_m, recorded.com_m)
+            # both are float32 in the file; the rebuilt ones start from the float32 center, so
+            # they may differ by the rounding of an 8 m coordinate (5e-7 m), never more
+            np.testing.assert_allclose(rebuilt.body_points_m, recorded.body_points_m, atol=2e-6)
+            np.testing.assert_allclose(
+                rebuilt.joint_angles_rad, recorded.joint_angles_rad, atol=1e-6
+            )
+            # a record that has its channels gets nothing rebuilt
+            assert "derived_channels" not in runs["full"].trajectory(
+                config_index, trial, derived=True
+            ).attrs
 
 
 def test_runs_the_golden_scenario_from_the_registry():

@@ -248,7 +248,10 @@ class RFTBackend(Backend[RFTOptions]):
             grid = self.integrate(config, model, x0, wave_phase)
             x_rec = integrate.hermite_quintic(grid, time_s)
         finite = np.asarray(np.isfinite(x_rec).all(axis=0), dtype=bool)
-        channels = self._channels(config, model, time_s, x_rec[:, finite].T, wave_phase[finite])
+        wanted: set[str] = set(config.scenario.recording.channels)
+        channels = self._channels(
+            config, model, time_s, x_rec[:, finite].T, wave_phase[finite], wanted
+        )
         shared = self._attrs(model)
         localization = self._localization(time_s, x_rec.T, model.body)
         result = []
@@ -281,6 +284,30 @@ class RFTBackend(Backend[RFTOptions]):
                 )
             result.append(trajectory)
         return result
+
+    def derived_channels(self, config: Configuration, trajectory: Trajectory) -> dict[str, Any]:
+        """The prescribed shape's channels a stored record lacks: body points, joint angles.
+
+        The body follows the wave exactly, so its points and joint angles are the functions of
+        the center's path (com_m) and the trial's wave phase that `run_trials` evaluates; from
+        a stored record they differ from the recorded ones only by the float32 rounding of the
+        stored center (well under a micrometre). A failed record gets none.
+        """
+        missing = {"body_points_m", "joint_angles_rad"} - set(trajectory.channels)
+        phase = trajectory.attrs.get("initial_phase_rad")
+        if (
+            not missing
+            or trajectory.com_m is None
+            or trajectory.outcome is Outcome.FAILED
+            or not isinstance(phase, int | float)
+        ):
+            return {}
+        model = self.model(config)
+        x_m = np.asarray(trajectory.com_m[:, 0], dtype=float)[None, :]
+        fields = self._channels(
+            config, model, trajectory.time_s, x_m, -np.array([float(phase)]), missing
+        )
+        return {name: values[0] for name, values in fields.items()}
 
     def _attrs(self, model: Model) -> dict[str, Any]:
         """The facts every trial of a configuration records (computed once per shard)."""
@@ -343,12 +370,13 @@ class RFTBackend(Backend[RFTOptions]):
         time_s: np.ndarray,
         x_m: np.ndarray,
         wave_phase: np.ndarray,
+        wanted: set[str],
     ) -> dict[str, np.ndarray]:
-        """The recorded channels of trials with center positions `x_m` (n, T), each (n, T, ...).
+        """The `wanted` channels of trials with center positions `x_m` (n, T), each (n, T, ...).
 
-        Only the channels the scenario asks for are computed.
+        Only those channels are computed.
         """
-        body, wanted = model.body, set(config.scenario.recording.channels)
+        body = model.body
         n, n_samples = x_m.shape
         fields: dict[str, np.ndarray] = {}
         if "com_m" in wanted:
