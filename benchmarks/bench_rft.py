@@ -17,10 +17,12 @@ per-trial maxima, in wavelengths. The target: under 0.15 s, within 1e-6 lambda.
 `undulate.api.run`, into a temporary directory) against the integration alone, wall time and
 CPU time (this process and its worker), and then each stage of the pipeline in this process, on
 the same trials: integration, recording (the backend's `run_trials`: integration, the channels
-the scenario asks for, termination), encoding the HDF5 shards as the worker does (compressed
-only when `compression_pays`), reading them back, and the metrics tables (`build_tables`), each
-as CPU ms per trial and as a multiple of the integration. The target: end to end within 10 s on
-one core. --profile adds cProfile's top functions of the stages after integration.
+the scenario asks for, termination), and what the worker does next, encoding the HDF5 shards
+(compressed only when `compression_pays`) and the per-trial metric rows (`trial_rows` on the
+records as stored), then what the command's own process does, the per-configuration rows
+(`tables_from_trial_rows`), each as CPU ms per trial and as a multiple of the integration.
+The target: end to end within 10 s on one core. --profile adds cProfile's top functions of the
+stages after integration.
 
 The machine may be shared: medians of --repeats runs, and CPU time beside wall time.
 """
@@ -90,8 +92,8 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
     import tempfile
 
     from undulate import api
-    from undulate.metrics import build_tables
-    from undulate.store.format import compression_pays, encode_trajectories, read_trajectories
+    from undulate.metrics import tables_from_trial_rows, trial_rows
+    from undulate.store.format import as_read_back, compression_pays, encode_trajectories
 
     scenario = load_scenario(SCENARIO, [f"trials.count={n_trials}"])
     configs = configurations(scenario)
@@ -134,18 +136,17 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
                 compress = compression_pays(part, compute_s)
                 encoded[index].append(encode_trajectories(part, compress=compress))
 
-    scratch = Path(tempfile.mkdtemp(prefix="bench_rft_"))
+    rows = {}
 
-    def decoding() -> None:
-        for index, payloads in encoded.items():
-            for k, payload in enumerate(payloads):
-                path = scratch / f"c{index}_{k}.h5"
-                path.write_bytes(payload)
-                read_trajectories(path)
-                path.unlink()
+    def summarizing() -> None:
+        for index, trials in records.items():
+            rows[index] = [
+                trial_rows(configs[index], as_read_back(trials[i : i + shard]))
+                for i in range(0, len(trials), shard)
+            ]
 
     def tables() -> None:
-        build_tables(((c, records[c.index]) for c in configs), plugins={})
+        tables_from_trial_rows((c, rows[c.index]) for c in configs)
 
     integration()  # load numba's cached machine code before timing
     total = n_trials * len(configs)
@@ -166,8 +167,8 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
         ("integration", integration),
         ("recording (run_trials)", recording),
         ("encoding the shards", encoding),
-        ("reading the shards", decoding),
-        ("metrics (build_tables)", tables),
+        ("per-trial metric rows", summarizing),
+        ("configuration rows", tables),
     )
     for name, stage in stages:
         wall, cpu, _ = timed(stage, 1)
@@ -184,7 +185,6 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
         profiler.disable()
         print("  cProfile of the stages after integration (top 25 by own time):")
         pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
-    scratch.rmdir()
 
 
 def main() -> None:
