@@ -84,9 +84,8 @@ def test_a_stored_record_without_the_body_gets_it_rebuilt_for_the_viewers(tmp_pa
                 rebuilt.joint_angles_rad, recorded.joint_angles_rad, atol=1e-6
             )
             # a record that has its channels gets nothing rebuilt
-            assert "derived_channels" not in runs["full"].trajectory(
-                config_index, trial, derived=True
-            ).attrs
+            complete = runs["full"].trajectory(config_index, trial, derived=True)
+            assert "derived_channels" not in complete.attrs
 
 
 def test_runs_the_golden_scenario_from_the_registry():
