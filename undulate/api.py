@@ -306,7 +306,14 @@ def resume(
     try:
         backend_cls = _stored_backend(store.info)
         store.check_backend(backend_facts(backend_cls, store.scenario))
-        execution = choose_execution(store.scenario, executor, workers, scheduler, cluster=cluster)
+        execution = choose_execution(
+            store.scenario,
+            executor,
+            workers,
+            scheduler,
+            cluster=cluster,
+            in_process=backend_cls.runs_in_process,
+        )
     except BaseException:
         store.close()
         raise

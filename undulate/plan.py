@@ -288,13 +288,15 @@ def choose_execution(
     scheduler: str | None = None,
     visualize: bool = False,
     cluster: str | Path | None = None,
+    in_process: bool = False,
 ) -> Execution:
     """Executor, worker count and scheduler address, each from the first that gives it.
 
     The order: the arguments, the environment (the Dask scheduler address and cluster file
     only), the scenario's `execution` section, the defaults. A cluster file (SLURM, PBS)
     implies the Dask executor and is checked here. Local workers are capped at the usable
-    cores; a backend that draws while it runs (``visualize``) runs inline in this process.
+    cores; a backend that draws while it runs (``visualize``) runs inline in this process, and
+    so does one local worker of a backend that may (`in_process`: `Backend.runs_in_process`).
     """
     from undulate.execution import CLUSTER_ENV, EXECUTORS, SCHEDULER_ENV
 
@@ -334,6 +336,8 @@ def choose_execution(
     if count > cores and address is None and cluster is None:
         notes.append(f"workers: {count} asked for, {cores} core(s) available; using {cores}")
         count = cores
+    if chosen == "local" and count == 1 and in_process:
+        return Execution("inline", 1, None, tuple(notes))
     return Execution(
         chosen, count, address, tuple(notes), None if cluster is None else str(cluster)
     )
@@ -409,7 +413,13 @@ def plan_run(
     live = visualize and "visualize" in backend.Options.model_fields
     plan = plan_scenario(scenario_or_path, overrides, backend=backend, trials=trials, seed=seed)
     execution = choose_execution(
-        plan.scenario, executor, workers, scheduler, visualize=live, cluster=cluster
+        plan.scenario,
+        executor,
+        workers,
+        scheduler,
+        visualize=live,
+        cluster=cluster,
+        in_process=backend.runs_in_process,
     )
     run_dir = Path(out) if out is not None else default_run_dir(plan.scenario, backend)
     check_size(plan.size, run_dir, execution.workers)

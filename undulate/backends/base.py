@@ -56,6 +56,11 @@ class Backend(abc.ABC, Generic[OptionsT]):
     #: so that a shard's fixed costs (a task sent, a file written) are shared by many trials.
     #: Only a new run directory takes it; results must not depend on it.
     preferred_shard_size: ClassVar[int | None] = None
+    #: Whether a single-worker run may run this backend's trials in its own process. Worker
+    #: processes exist so that an engine that aborts its process (Drake can) loses one trial,
+    #: not the run; a backend of plain numpy and compiled kernels that cannot do that says
+    #: True, and its single-worker runs skip starting a worker and sending it every shard.
+    runs_in_process: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Take `Options` from the class parameter: ``Backend[MyOptions]`` means MyOptions."""

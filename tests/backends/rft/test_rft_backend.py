@@ -346,3 +346,17 @@ def test_the_landscape_attached_for_the_viewers_is_the_model_s_over_the_whole_ch
     assert np.all(np.diff(x_m) > 0)
     assert x_m[0] <= -config.wavelength_m + 1e-12
     assert x_m[-1] >= config.layout().channel_length_m + config.wavelength_m - 1e-12
+
+
+def test_a_single_worker_runs_in_this_process_and_gives_the_same_tables(tmp_path):
+    """RFT cannot abort its process, so one worker is no worker: nothing to start or send."""
+    from undulate import api
+
+    one = api.plan_run(SCENARIOS[0], RFTBackend, trials=4, workers=1, out=tmp_path / "one")
+    assert one.execution.executor == "inline"
+    drake = api.plan_run(SCENARIOS[0], api.resolve_backend("drake"), workers=1, out=tmp_path)
+    assert drake.execution.executor == "local"  # an engine that can abort keeps its worker
+    api.run(one, progress=False)
+    api.run(SCENARIOS[0], "rft", trials=4, workers=2, out=tmp_path / "two", progress=False)
+    for name in ("per_trial.csv", "per_config.csv"):
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes()

@@ -117,6 +117,8 @@ class RFTBackend(Backend[RFTOptions]):
     )
     #: `run_trials` integrates a shard's trials as one vector: large shards, few of them.
     preferred_shard_size: ClassVar[int | None] = 100
+    #: numpy and Numba kernels only: a diverging trial becomes non-finite, never a crash.
+    runs_in_process: ClassVar[bool] = True
     #: Samples of xi(x) per shortest landscape wavelength, for the viewers: drawn linearly
     #: between samples, xi is then within (2 pi / 200)^2 / 8 = 1.2e-4 of each amplitude.
     XI_SAMPLES_PER_WAVELENGTH: ClassVar[int] = 200
