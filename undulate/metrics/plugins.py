@@ -61,11 +61,12 @@ def torque_load(trajectory: Trajectory) -> dict[str, Scalar]:
     total = float(np.dot(flat, flat))
     if np.isfinite(total):
         rms, peak = math.sqrt(total / flat.size), np.abs(torque).max(axis=0)
+        joint = int(np.argmax(peak))
     else:  # skip the NaN samples
         finite = np.isfinite(torque)
         if not finite.any():
             raise MetricUndefined("no finite torque sample")
         rms = math.sqrt(float(np.mean(torque[finite] ** 2)))
         peak = np.fmax.reduce(np.abs(torque), axis=0)
-    joint = int(np.nanargmax(peak))
+        joint = int(np.nanargmax(peak))
     return {"rms_Nm": rms, "peak_Nm": float(peak[joint]), "peak_joint": joint + 1}
