@@ -463,7 +463,7 @@ class _ShardRows:
     def tables(self, config: Configuration) -> _ConfigTables | None:
         """The configuration's tables from its shards' rows, or None where they are not all here."""
         parts = self._parts.pop(config.index, None)
-        if self.summarize is None or config.index not in self._whole or parts is None:
+        if config.index not in self._whole or parts is None:  # some shard came without rows
             return None
         built: _ConfigTables = self._metrics.tables_from_trial_rows([(config, parts)])
         return built

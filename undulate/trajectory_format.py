@@ -156,10 +156,21 @@ def index_numbering(trajectories: Sequence[Trajectory]) -> tuple[str, list[int]]
     return "position", list(range(len(trajectories)))
 
 
-def _write_channel(group: Any, name: str, values: Any, compress: bool) -> None:
-    units, axes, dtype = CHANNEL_INFO[name]
-    with np.errstate(over="ignore"):
-        array = _stored_as(np.asarray(values, dtype=np.float64), dtype)
+def _stored_channels(trajectories: Sequence[Trajectory], n_rows: int) -> dict[str, Any]:
+    """Every channel the trajectories hold, rows one after the other, in its stored dtype."""
+    stored = {}
+    for name in ("time_s", *CHANNELS):
+        values = _concatenated(name, trajectories, n_rows)
+        if values is not None:
+            with np.errstate(over="ignore"):
+                stored[name] = _stored_as(
+                    np.asarray(values, dtype=np.float64), CHANNEL_INFO[name][2]
+                )
+    return stored
+
+
+def _write_channel(group: Any, name: str, array: Any, compress: bool) -> None:
+    units, axes, _ = CHANNEL_INFO[name]
     options: dict[str, Any] = {}
     if array.size >= _FILTER_FROM and array.shape[0] > 0:
         options = {"chunks": _chunks(array.shape), "fletcher32": True}
@@ -208,8 +219,7 @@ def _write_file(
     numbering, numbers = index_numbering(trajectories)
     n_samples = np.array([t.n_samples for t in trajectories], dtype=np.int64)
     starts = np.concatenate(([0], np.cumsum(n_samples)[:-1])).astype(np.int64)
-    n_rows = int(n_samples.sum())
-    channels = {name: _concatenated(name, trajectories, n_rows) for name in ("time_s", *CHANNELS)}
+    channels = _stored_channels(trajectories, int(n_samples.sum()))
     text = h5py.string_dtype()
     index: dict[str, Any] = {
         "trial_index": np.array(numbers, dtype=np.int64),
@@ -238,10 +248,9 @@ def _write_file(
                 name, data=values, dtype=text if values.dtype == object else values.dtype
             )
             dataset.attrs["description"] = INDEX_INFO[name]
-        time_s = channels["time_s"]
-        _write_channel(root, "time_s", np.zeros(0) if time_s is None else time_s, compress)
+        _write_channel(root, "time_s", channels.get("time_s", np.zeros(0)), compress)
         for name in CHANNELS:
-            if channels[name] is not None:
+            if name in channels:
                 _write_channel(root, name, channels[name], compress)
 
 
@@ -281,15 +290,12 @@ def as_read_back(trajectories: Sequence[Trajectory]) -> list[Trajectory]:
     stored shard computes.
     """
     n_samples = [t.n_samples for t in trajectories]
-    ends = np.cumsum(n_samples)
+    ends = np.cumsum(n_samples, dtype=np.int64)
     rows = [slice(int(end - n), int(end)) for n, end in zip(n_samples, ends, strict=True)]
-    stored: dict[str, np.ndarray[Any, Any]] = {}
-    for name in ("time_s", *CHANNELS):
-        values = _concatenated(name, trajectories, int(ends[-1]) if len(ends) else 0)
-        if values is not None:
-            with np.errstate(over="ignore"):
-                kept = _stored_as(np.asarray(values, dtype=np.float64), CHANNEL_INFO[name][2])
-            stored[name] = np.asarray(kept, dtype=np.float64)
+    stored = {
+        name: np.asarray(values, dtype=np.float64)
+        for name, values in _stored_channels(trajectories, int(sum(n_samples))).items()
+    }
     return [
         Trajectory(
             time_s=stored["time_s"][rows[k]],

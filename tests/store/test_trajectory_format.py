@@ -166,7 +166,9 @@ def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
     huge = full_trajectory(rng, n=50, trial_index=1)
     huge.joint_torques_Nm[3, 2] = 1e300  # one finite value beyond float32: the file keeps float64
     huge.body_points_m = None  # an absent channel stays absent
-    for shard in ([ordinary], [ordinary, huge]):
+    huge.com_m[-5:] = np.nan  # a multibody record that stopped mid-step ends in NaN
+    dead = failed_trajectory("worker died", trial_index=2)  # no samples at all
+    for shard in ([ordinary], [ordinary, huge], [ordinary, dead, huge]):
         path = tmp_path / "shard.h5"
         path.write_bytes(encode_trajectories(shard, compress=False))
         for seen, read in zip(as_read_back(shard), read_trajectories(path), strict=True):
@@ -175,10 +177,10 @@ def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
             for name in ("time_s", *seen.channels):
                 np.testing.assert_array_equal(getattr(seen, name), getattr(read, name))
                 assert getattr(seen, name).dtype == getattr(read, name).dtype
-            assert (seen.outcome, seen.reason, seen.period_s) == (
-                read.outcome,
-                read.reason,
-                read.period_s,
+            assert (seen.outcome, seen.reason) == (read.outcome, read.reason)
+            # NaN for the failed record: assert_equal counts NaN equal to NaN
+            np.testing.assert_equal(
+                (seen.period_s, seen.wavelength_m), (read.period_s, read.wavelength_m)
             )
     given = ordinary.joint_torques_Nm[3, 2]
     assert as_read_back([ordinary])[0].joint_torques_Nm[3, 2] != given  # float32

@@ -721,7 +721,6 @@ class TrialRows:
     the run builds the tables from these rows and never reads the trajectories back.
     """
 
-    config_index: int
     rows: tuple[dict[str, Any], ...]  # each row starts with trial_index
     traces: tuple[PositionTrace | None, ...]
 
@@ -745,9 +744,7 @@ def _trial_rows(
     config: Configuration, trajectories: Iterable[Trajectory], plugins: Sequence[tuple[str, Plugin]]
 ) -> TrialRows:
     found = _configuration_trial_rows(config, trajectories, protocol_duration_s(config), plugins)
-    return TrialRows(
-        config.index, tuple(row for row, _ in found), tuple(trace for _, trace in found)
-    )
+    return TrialRows(tuple(row for row, _ in found), tuple(trace for _, trace in found))
 
 
 def build_tables(
