@@ -12,8 +12,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import ndimage, signal
 
+from undulate.metrics import _motion_kernel
 from undulate.metrics.base import MetricUndefined, true_runs
 from undulate.metrics.timebase import gait_period
 from undulate.timeseries import interp_with_gaps, typical_interval
@@ -207,25 +207,14 @@ def backward_events_on_grid(
     grid: FloatArray, x: FloatArray, threshold_lambda: float, traps: Sequence[Episode]
 ) -> list[Episode]:
     """`backward_motion_events` of X already on `position_grid`, outside the given traps."""
+    peaks, bases, lost = _motion_kernel.backward_swings(
+        np.ascontiguousarray(x, dtype=float), float(threshold_lambda)
+    )
     events = []
-    for start, stop in zip(*true_runs(np.isfinite(x)), strict=True):
-        segment = x[start:stop]
-        # a floor before the first sample lets a record that starts by moving back have a peak
-        padded = np.concatenate(([segment.min() - 1.0], segment))
-        peaks, found = signal.find_peaks(padded, prominence=(None, None))
-        peaks, bases = peaks - 1, found["right_bases"] - 1  # the right base: the lowest point
-        lost = segment[peaks] - segment[bases]  # before X regains the peak's height
-        big = lost >= threshold_lambda
-        peaks, bases, lost = peaks[big], bases[big], lost[big]
-        # a swing starting inside an earlier swing's descent is part of it
-        reach = np.maximum.accumulate(np.concatenate(([-1], bases[:-1])))
-        outer = peaks > reach
-        for peak, base, drop in zip(peaks[outer], bases[outer], lost[outer], strict=True):
-            t_peak = float(grid[start + peak])
-            if not any(trap.start_periods <= t_peak <= trap.end_periods for trap in traps):
-                events.append(
-                    Episode(t_peak, float(grid[start + base]), float(segment[peak]), float(drop))
-                )
+    for peak, base, drop in zip(peaks, bases, lost, strict=True):
+        t_peak = float(grid[peak])
+        if not any(trap.start_periods <= t_peak <= trap.end_periods for trap in traps):
+            events.append(Episode(t_peak, float(grid[base]), float(x[peak]), float(drop)))
     return events
 
 
@@ -263,44 +252,23 @@ def trapping_on_grids(
     together, in the same order as for one, so each trial's episodes are the same.
     """
     _require_span(grid, window_periods + 1.0)
-    n = GRID_PER_PERIOD  # one-period running mean over n + 1 points, centred
-    finite = np.isfinite(x)
-    filled = np.where(finite, x, 0.0)
-    size = x.shape[1]
-    csum = np.concatenate((np.zeros((x.shape[0], 1)), np.cumsum(filled, axis=1)), axis=1)
-    cnan = np.concatenate(
-        (np.zeros((x.shape[0], 1), dtype=np.int64), np.cumsum(~finite, axis=1)), axis=1
-    )
-    xbar = np.full(x.shape, np.nan)
-    half = n // 2
-    window_sum = csum[:, n + 1 :] - csum[:, : -n - 1]
-    window_nan = cnan[:, n + 1 :] - cnan[:, : -n - 1]
-    xbar[:, half : size - half] = np.where(window_nan == 0, window_sum / (n + 1), np.nan)
     w = int(round(window_periods * GRID_PER_PERIOD)) | 1  # odd, so windows are centred
-    known = np.isfinite(xbar)
-    top = ndimage.maximum_filter1d(
-        np.where(known, xbar, np.inf), w, axis=1, mode="constant", cval=np.inf
+    # the one-period running mean over GRID_PER_PERIOD + 1 points, centred; a sample is in an
+    # episode when a quiet window's centre lies within w // 2 of it
+    xbar, covered = _motion_kernel.trap_cover(
+        np.ascontiguousarray(x, dtype=float), GRID_PER_PERIOD, w, float(band_lambda)
     )
-    bottom = ndimage.minimum_filter1d(
-        np.where(known, xbar, -np.inf), w, axis=1, mode="constant", cval=-np.inf
-    )
-    quiet = top - bottom <= band_lambda
-    # a sample is in an episode when a quiet window's centre lies within w // 2 of it
-    covered = ndimage.maximum_filter1d(quiet, w, axis=1, mode="constant", cval=False)
     step = 1.0 / GRID_PER_PERIOD
-    found: list[list[Episode]] = []
-    for row in range(x.shape[0]):
-        episodes = []
-        if covered[row].any():
-            for s, e in zip(*true_runs(covered[row]), strict=True):
-                segment = x[row, s:e]
-                episodes.append(
-                    Episode(
-                        float(grid[s]),
-                        float(grid[s] + (e - s) * step),
-                        float(np.nanmean(xbar[row, s:e])),
-                        float(0.5 * (np.nanmax(segment) - np.nanmin(segment))),
-                    )
+    found: list[list[Episode]] = [[] for _ in range(x.shape[0])]
+    for row in np.flatnonzero(covered.any(axis=1)):
+        for s, e in zip(*true_runs(covered[row]), strict=True):
+            segment = x[row, s:e]
+            found[row].append(
+                Episode(
+                    float(grid[s]),
+                    float(grid[s] + (e - s) * step),
+                    float(np.nanmean(xbar[row, s:e])),
+                    float(0.5 * (np.nanmax(segment) - np.nanmin(segment))),
                 )
-        found.append(episodes)
+            )
     return found
