@@ -178,7 +178,7 @@ def test_the_default_shard_size_is_the_backend_s_preference_cut_to_two_shards_pe
     assert default_shard_size(LargeShardToyBackend, n_trials=1000, workers=2) == 5
     assert default_shard_size(LargeShardToyBackend, n_trials=12, workers=2) == 3
     assert default_shard_size(ToyBackend, n_trials=4, workers=2) == 1
-    assert default_shard_size(api.resolve_backend("rft"), n_trials=5000, workers=2) == 100
+    assert default_shard_size(api.resolve_backend("rft"), n_trials=5000, workers=2) == 250
     assert default_shard_size(api.resolve_backend("rft"), n_trials=16, workers=2) == 4
 
 

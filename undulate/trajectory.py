@@ -55,6 +55,14 @@ CHANNELS = (
     "commanded_angles_rad",
     "joint_torques_Nm",
 )
+#: Each channel's dimensions: time, then the robot's (points, joints) and space.
+_CHANNEL_NDIM = {
+    "com_m": 2,
+    "body_points_m": 3,
+    "joint_angles_rad": 2,
+    "commanded_angles_rad": 2,
+    "joint_torques_Nm": 2,
+}
 
 
 @dataclasses.dataclass(repr=False)
@@ -93,27 +101,20 @@ class Trajectory:
         import numpy as np
 
         self.outcome = Outcome(self.outcome)
-        self.time_s = np.asarray(self.time_s, dtype=float)
-        n_samples = self.time_s.shape[0]
-        if self.time_s.ndim != 1:
-            raise ValueError(f"time_s must be 1-D, got shape {self.time_s.shape}")
-        if n_samples > 1 and not np.all(np.diff(self.time_s) > 0):
+        time_s = self.time_s = np.asarray(self.time_s, dtype=float)
+        n_samples = time_s.shape[0]
+        if time_s.ndim != 1:
+            raise ValueError(f"time_s must be 1-D, got shape {time_s.shape}")
+        if n_samples > 1 and not (time_s[1:] > time_s[:-1]).all():
             raise ValueError("time_s must be strictly increasing")
-        expected_ndim = {
-            "com_m": 2,
-            "body_points_m": 3,
-            "joint_angles_rad": 2,
-            "commanded_angles_rad": 2,
-            "joint_torques_Nm": 2,
-        }
-        for name in CHANNELS:
+        for name, ndim in _CHANNEL_NDIM.items():
             value = getattr(self, name)
             if value is None:
                 continue
             value = np.asarray(value)
-            if value.ndim != expected_ndim[name] or value.shape[0] != n_samples:
+            if value.ndim != ndim or value.shape[0] != n_samples:
                 raise ValueError(
-                    f"{name} must have {expected_ndim[name]} dimensions and {n_samples} samples, "
+                    f"{name} must have {ndim} dimensions and {n_samples} samples, "
                     f"got shape {value.shape}"
                 )
             setattr(self, name, value)

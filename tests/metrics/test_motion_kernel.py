@@ -87,6 +87,22 @@ def test_trap_cover_is_the_ndimage_filters(seed, quantum):
     assert want_covered.any() and not want_covered.all()  # the records exercise both
 
 
+@pytest.mark.parametrize(("seed", "quantum"), [(0, 0.0), (1, 0.01)])
+def test_trap_episodes_are_the_runs_of_the_cover(seed, quantum):
+    x = records(seed, 24, 2001, quantum)
+    where, position, extent = _motion_kernel.trap_episodes(x, GRID_PER_PERIOD, 401, 0.25)
+    xbar, covered = reference_trap_cover(x, GRID_PER_PERIOD, 401, 0.25)
+    want = [
+        (row, s, e, float(np.nanmean(xbar[row, s:e])), float(0.5 * np.ptp(x[row, s:e])))
+        for row in range(x.shape[0])
+        for s, e in zip(*true_runs(covered[row]), strict=True)
+    ]
+    got = [
+        (*map(int, w), float(p), float(h)) for w, p, h in zip(where, position, extent, strict=True)
+    ]
+    assert got == want and len(want) > 5
+
+
 @pytest.mark.parametrize(("seed", "quantum"), [(0, 0.0), (3, 0.01), (4, 0.05)])
 def test_backward_swings_are_find_peaks_swings(seed, quantum):
     x = records(seed, 40, 2001, quantum)

@@ -18,8 +18,8 @@ from typing import Any
 from undulate.backends.base import Backend
 from undulate.scenario import Configuration, TrialSpec
 from undulate.store.format import (
-    as_read_back,
     compression_pays,
+    encode_and_read_back,
     encode_trajectories,
     failed_trajectory,
 )
@@ -229,13 +229,11 @@ def _result(
 ) -> ShardResult:
     metadata = task.metadata if metadata is None else metadata
     try:
-        payload = encode_trajectories(
-            records, metadata, compress=compression_pays(records, compute_s)
-        )
+        payload, stored = _encoded(task, records, metadata, compression_pays(records, compute_s))
     except Exception as error:  # a record h5py cannot store: keep the trials, as failures
         reason = f"cannot store the trajectory: {one_line(error)}"
         records = [failed_record(task, trial, reason) for trial in task.trials]
-        payload = encode_trajectories(records, task.metadata)
+        payload, stored = _encoded(task, records, task.metadata, True)
     return ShardResult(
         config_index=task.config.index,
         trial_indices=tuple(int(r.attrs["trial_index"]) for r in records),
@@ -243,18 +241,27 @@ def _result(
         reasons=tuple(r.reason for r in records),
         payload=payload,
         compute_s=compute_s,
-        summary=_summary(task, records),
+        summary=_summary(task, stored),
     )
 
 
-def _summary(task: ShardTask, records: list[Trajectory]) -> Any:
+def _encoded(
+    task: ShardTask, records: list[Trajectory], metadata: dict[str, Any], compress: bool
+) -> tuple[bytes, list[Trajectory] | None]:
+    """The shard's bytes, and its records as they read back where the task summarizes them."""
+    if task.summarize is None:
+        return encode_trajectories(records, metadata, compress=compress), None
+    return encode_and_read_back(records, metadata, compress=compress)
+
+
+def _summary(task: ShardTask, stored: list[Trajectory] | None) -> Any:
     """The task's summary of its records as the shard stores them; None on error.
 
     On error the caller summarizes the stored shard instead.
     """
-    if task.summarize is None:
+    if task.summarize is None or stored is None:
         return None
     try:
-        return task.summarize(task.config, as_read_back(records))
+        return task.summarize(task.config, stored)
     except Exception:  # the shard is stored either way; its summary can be made from it
         return None

@@ -15,6 +15,46 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from undulate.metrics._fit_kernel import pairwise_sum
+
+
+@njit(cache=True)
+def trap_episodes(x, n, w, band):  # pragma: no cover - compiled
+    """The trap episodes of X (rows, G): (row, start, stop, mean xbar, half extent of X) each.
+
+    An episode is a maximal run of samples covered by `trap_cover`; its position is the mean of
+    xbar over it (np.mean's pairwise sum: xbar is known wherever a sample is covered) and its
+    extent half the range of X over it. Episodes come row by row, in time order.
+    """
+    xbar, covered = trap_cover(x, n, w, band)
+    rows, size = x.shape
+    count = 0
+    for r in range(rows):
+        for i in range(size):
+            if covered[r, i] and (i == 0 or not covered[r, i - 1]):
+                count += 1
+    where = np.empty((count, 3), dtype=np.int64)
+    position = np.empty(count)
+    extent = np.empty(count)
+    k = 0
+    for r in range(rows):
+        i = 0
+        while i < size:
+            if not covered[r, i]:
+                i += 1
+                continue
+            stop = i
+            high, low = x[r, i], x[r, i]
+            while stop < size and covered[r, stop]:
+                high, low = max(high, x[r, stop]), min(low, x[r, stop])
+                stop += 1
+            where[k, 0], where[k, 1], where[k, 2] = r, i, stop
+            position[k] = pairwise_sum(xbar[r, i:stop]) / (stop - i)
+            extent[k] = 0.5 * (high - low)
+            k += 1
+            i = stop
+    return where, position, extent
+
 
 @njit(cache=True)
 def trap_cover(x, n, w, band):  # pragma: no cover - compiled

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from undulate.metrics import _motion_kernel
-from undulate.metrics.base import MetricUndefined, true_runs
+from undulate.metrics.base import MetricUndefined
 from undulate.metrics.timebase import gait_period
 from undulate.timeseries import interp_with_gaps, typical_interval
 from undulate.trajectory import FloatArray, Outcome, Trajectory
@@ -255,20 +255,12 @@ def trapping_on_grids(
     w = int(round(window_periods * GRID_PER_PERIOD)) | 1  # odd, so windows are centred
     # the one-period running mean over GRID_PER_PERIOD + 1 points, centred; a sample is in an
     # episode when a quiet window's centre lies within w // 2 of it
-    xbar, covered = _motion_kernel.trap_cover(
+    where, position, extent = _motion_kernel.trap_episodes(
         np.ascontiguousarray(x, dtype=float), GRID_PER_PERIOD, w, float(band_lambda)
     )
     step = 1.0 / GRID_PER_PERIOD
     found: list[list[Episode]] = [[] for _ in range(x.shape[0])]
-    for row in np.flatnonzero(covered.any(axis=1)):
-        for s, e in zip(*true_runs(covered[row]), strict=True):
-            segment = x[row, s:e]
-            found[row].append(
-                Episode(
-                    float(grid[s]),
-                    float(grid[s] + (e - s) * step),
-                    float(np.nanmean(xbar[row, s:e])),
-                    float(0.5 * (np.nanmax(segment) - np.nanmin(segment))),
-                )
-            )
+    episodes = zip(where.tolist(), position.tolist(), extent.tolist(), strict=True)
+    for (row, s, e), middle, half in episodes:
+        found[row].append(Episode(float(grid[s]), float(grid[s] + (e - s) * step), middle, half))
     return found

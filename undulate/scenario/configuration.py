@@ -85,8 +85,9 @@ class TrialSpec:
     trial_index: int
     run_seed: int
 
+    @functools.cached_property
     def seed_sequence(self) -> np.random.SeedSequence:
-        """The trial's SeedSequence."""
+        """The trial's SeedSequence, made once: the seed and the generator both draw from it."""
         import numpy as np
 
         return np.random.SeedSequence(entropy=self.run_seed, spawn_key=(self.trial_index,))
@@ -96,13 +97,13 @@ class TrialSpec:
         """A 64-bit integer that identifies the trial's random stream (for the record)."""
         import numpy as np
 
-        return int(self.seed_sequence().generate_state(1, dtype=np.uint64)[0])
+        return int(self.seed_sequence.generate_state(1, dtype=np.uint64)[0])
 
     def rng(self) -> np.random.Generator:
         """A fresh generator for this trial; initial conditions are its first two draws."""
         import numpy as np
 
-        return np.random.default_rng(self.seed_sequence())
+        return np.random.default_rng(self.seed_sequence)
 
 
 def initial_conditions(config: Configuration, rng: np.random.Generator) -> InitialConditions:

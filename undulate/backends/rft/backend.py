@@ -116,7 +116,7 @@ class RFTBackend(Backend[RFTOptions]):
         "generalized resistive force theory: a prescribed undulation in a drag-anisotropy landscape"
     )
     #: `run_trials` integrates a shard's trials as one vector: large shards, few of them.
-    preferred_shard_size: ClassVar[int | None] = 100
+    preferred_shard_size: ClassVar[int | None] = 250
     #: numpy and Numba kernels only: a diverging trial becomes non-finite, never a crash.
     runs_in_process: ClassVar[bool] = True
     #: Samples of xi(x) per shortest landscape wavelength, for the viewers: drawn linearly
