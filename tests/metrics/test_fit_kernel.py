@@ -108,12 +108,41 @@ def test_the_search_is_scipys_nelder_mead(shape, free_alpha):
         method="Nelder-Mead",
         options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": 4000},
     )
-    vertex, value = _fit_kernel.nelder_mead(
+    vertex, value, steps = _fit_kernel.nelder_mead(
         y, start, log_alpha, LOG_ALPHA_RANGE, 1e-7, 1e-9, 4000, _fit_kernel.SPECIAL
     )
+    assert steps == expected.nit
     if EXACT:
         assert value == expected.fun
         np.testing.assert_array_equal(vertex, expected.x)
     else:  # round-off can move the last steps of the search, within its tolerances
         assert value == pytest.approx(expected.fun, rel=1e-9)
         np.testing.assert_allclose(vertex, expected.x, atol=1e-5)
+
+
+def test_a_search_stuck_at_a_cusp_stops_where_scipys_would_have_stayed():
+    """A spike of distances and a narrow bunch, alpha < 1, sigma near its bound: scipy's search
+    can shrink in place until maxiter; the kernel stops once the simplex has collapsed."""
+    start, maxiter, stalled = np.array([-1.0, -7.5]), 2000, 0
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        bunch = 0.07 + 0.002 * rng.standard_normal(250)
+        d = np.concatenate(([0.0], bunch, rng.uniform(0.07, 1, 49)))
+        y = (d - d.min()) / np.ptp(d)
+        for log_alpha in (math.log(0.2), math.log(0.3)):
+            expected = optimize.minimize(
+                lambda p, a=log_alpha, y=y: reference_nll(y, p[0], p[1], a),
+                start,
+                method="Nelder-Mead",
+                options={"xatol": 1e-7, "fatol": 1e-9, "maxiter": maxiter},
+            )
+            vertex, value, steps = _fit_kernel.nelder_mead(
+                y, start, log_alpha, LOG_ALPHA_RANGE, 1e-7, 1e-9, maxiter, _fit_kernel.SPECIAL
+            )
+            if expected.nit == maxiter:
+                stalled += 1
+                assert steps < maxiter / 2
+            # stopped within COLLAPSED * xatol of scipy's point, its value within about fatol
+            np.testing.assert_allclose(vertex, expected.x, rtol=0, atol=1e-9)
+            assert abs(value - expected.fun) <= (1e-8 if EXACT else 1e-7)
+    assert stalled >= 2  # the sample set has searches that scipy never finishes

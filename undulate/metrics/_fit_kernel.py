@@ -4,10 +4,12 @@ The fit of alpha and its profile interval evaluate the likelihood some 10^4 time
 point; in Python most of each evaluation is interpreter overhead. This module is the same
 arithmetic, operation for operation, compiled: the likelihood sums with NumPy's pairwise
 order, calls the same scipy.special functions, and the search is scipy's Nelder-Mead (standard
-coefficients, scipy's initial simplex and stopping test). Only the order of vertices whose
-values tie (outside the parameter bounds, both infinite) is fixed here by a stable sort, where
-NumPy's order depends on the machine's sorting code. tests/metrics/test_fit_kernel.py checks it
-against scipy.optimize.minimize on the Python likelihood.
+coefficients, scipy's initial simplex and stopping test) with one stopping rule more, for a
+simplex collapsed at a point that the values never settle at (`nelder_mead`). The order of
+vertices whose values tie (outside the parameter bounds, both infinite) is fixed here by a
+stable sort, where NumPy's order depends on the machine's sorting code.
+tests/metrics/test_fit_kernel.py checks it against scipy.optimize.minimize on the Python
+likelihood.
 
 Numba compiles this module on first use and caches the machine code next to it.
 """
@@ -38,6 +40,8 @@ SPECIAL = (_scipy_special("gammaln", 1), _scipy_special("gammaincc", 2))
 
 #: NumPy's block length for pairwise summation (PW_BLOCKSIZE in its loops).
 _PAIRWISE_BLOCK = 128
+#: A simplex this much smaller than xatol in every coordinate has stopped (see `nelder_mead`).
+COLLAPSED = 1e-3
 #: Bounds of log(sigma) in which the likelihood is finite (the normalized sample spans [0, 1]).
 LOG_SIGMA_BOUNDS = (-8.0, 3.0)
 
@@ -171,10 +175,17 @@ def _sort_vertices(sim, fsim):  # pragma: no cover - compiled
 def nelder_mead(  # pragma: no cover - compiled
     y, start, log_alpha, alpha_range, xatol, fatol, maxiter, special
 ):
-    """The Nelder-Mead search of scipy on `_objective` from `start`: (best vertex, its value).
+    """The Nelder-Mead search of scipy on `_objective` from `start`: (best vertex, value, steps).
 
     A 3-vector start fits alpha with the rest (log alpha clipped to `alpha_range`); a
     2-vector start keeps alpha = exp(log_alpha). special: `SPECIAL`.
+
+    One stopping rule more than scipy's: the search ends when every vertex lies within
+    `COLLAPSED * xatol` of the best in every coordinate. There scipy goes on until the values
+    agree to `fatol`, which at a cusp of an alpha < 1 likelihood (a data point, with sigma near
+    its bound) they never do: it shrinks the simplex in place until `maxiter`, most of a
+    sweep's fitting time, and returns the point it had. Elsewhere the two searches agree to
+    about `fatol` in value (tests/metrics/test_fit_kernel.py).
     """
     n = start.size
     scratch = np.empty(y.size)
@@ -190,14 +201,16 @@ def nelder_mead(  # pragma: no cover - compiled
     _sort_vertices(sim, fsim)
     iterations = 1
     while iterations < maxiter:
-        converged = True
+        converged = collapsed = True
         for j in range(1, n + 1):
             for i in range(n):
                 if not abs(sim[j, i] - sim[0, i]) <= xatol:
                     converged = False
+                if not abs(sim[j, i] - sim[0, i]) <= COLLAPSED * xatol:
+                    collapsed = False
             if not abs(fsim[0] - fsim[j]) <= fatol:
                 converged = False
-        if converged:
+        if converged or collapsed:
             break
         xbar = sim[0].copy()
         for j in range(1, n):
@@ -240,4 +253,4 @@ def nelder_mead(  # pragma: no cover - compiled
     for j in range(1, n + 1):
         if fsim[j] != fsim[j] or fsim[j] < best:
             best = fsim[j]
-    return sim[0].copy(), best
+    return sim[0].copy(), best, iterations

@@ -274,7 +274,7 @@ def _search(
     optimizer reach the lower end smoothly (a one-sided decay); s = exp(log s). A 3-vector start
     fits alpha too; a 2-vector one holds it at exp(log_alpha). Returns (vertex, -log L).
     """
-    vertex, value = _fit_kernel.nelder_mead(
+    vertex, value, _ = _fit_kernel.nelder_mead(
         y,
         np.array(start, dtype=float),
         log_alpha,
