@@ -154,3 +154,40 @@ def test_distance_fit_needs_enough_distinct_samples():
         travel_distance_fit([1.0, 2.0, np.nan])
     with pytest.raises(MetricUndefined, match="same"):
         travel_distance_fit(np.full(50, 3.0))
+
+
+ROOT_CASES = [
+    (lambda x: x**3 - 2 * x - 5, 2.0, 3.0),  # smooth, one root
+    (lambda x: math.exp(x) - 10.0, -5.0, 5.0),  # steep at one end
+    (lambda x: (x - 0.3) ** 3, 0.0, 1.0),  # flat at its root
+    (lambda x: math.atan(50 * (x - 0.123)) + 0.01 * x, -2.0, 2.0),  # a step
+    (lambda x: 40.0 * (x - 0.2) ** 2 - 0.354, 0.2, 0.9),  # the profile's excess, near-quadratic
+    (lambda x: 1.0 if x >= 0.7 else -1.0, 0.0, 1.0),  # a jump: bisection only
+    (lambda x: x - 0.25, 0.25, 1.0),  # a root at an end
+]
+
+
+@pytest.mark.parametrize(("index"), range(len(ROOT_CASES)))
+@pytest.mark.parametrize("xtol", [1e-4, 2e-12])
+def test_brent_root_is_scipys_brentq(index, xtol):
+    from scipy import optimize
+
+    from undulate.metrics.ensemble import brent_root
+
+    f, a, b = ROOT_CASES[index]
+    calls: list[list[float]] = [[], []]
+    got = brent_root(lambda x: calls[0].append(x) or f(x), a, b, xtol=xtol)
+    expected = optimize.brentq(lambda x: calls[1].append(x) or f(x), a, b, xtol=xtol)
+    assert got == expected
+    assert calls[0] == calls[1]  # the same steps
+
+
+def test_brent_root_refuses_a_bracket_without_a_sign_change_and_a_nan():
+    from undulate.metrics.ensemble import brent_root
+
+    with pytest.raises(ValueError, match="different signs"):
+        brent_root(lambda x: x * x + 1.0, -1.0, 1.0, xtol=1e-6)
+    with pytest.raises(ValueError, match="NaN"):
+        brent_root(lambda x: math.nan if x > 0 else -1.0, -1.0, 1.0, xtol=1e-6)
+    with pytest.raises(RuntimeError, match="no root"):
+        brent_root(lambda x: x**3 - 0.3, 0.0, 1.0, xtol=1e-15, maxiter=2)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -293,6 +293,72 @@ def _profile(y: FloatArray, log_alpha: float, start: FloatArray) -> tuple[float,
     return -value, vertex
 
 
+#: scipy.optimize.brentq's default relative tolerance: four machine epsilons.
+_ROOT_RTOL = 4.0 * float(np.finfo(float).eps)
+
+
+def brent_root(
+    f: Callable[[float], float], a: float, b: float, *, xtol: float, maxiter: int = 100
+) -> float:
+    """The root of f between a and b, where f changes sign, by Brent's method (Brent 1973).
+
+    Step for step the method as scipy.optimize.brentq takes it (its inverse quadratic
+    extrapolation, its test for a short step, its bisection), so the roots are its roots;
+    importing scipy.optimize for this alone costs a run a third of a second.
+    tests/metrics/test_ensemble.py compares the two. Raises ValueError where f(a) and f(b)
+    have one sign or f gives NaN, RuntimeError after `maxiter` steps.
+    """
+
+    def value(x: float) -> float:
+        y = float(f(x))
+        if math.isnan(y):
+            raise ValueError(f"the function is NaN at {x!r}")
+        return y
+
+    previous, current = a, b
+    f_previous, f_current = value(previous), value(current)
+    if f_previous == 0:
+        return previous
+    if f_current == 0:
+        return current
+    if math.copysign(1.0, f_previous) == math.copysign(1.0, f_current):
+        raise ValueError("f(a) and f(b) must have different signs")
+    # `far` is the end of the bracket opposite `current`; `step` the last step, `older` the one
+    # before it
+    far = f_far = step = older = 0.0
+    for _ in range(maxiter):
+        if f_previous != 0 and f_current != 0 and (f_previous < 0) != (f_current < 0):
+            far, f_far = previous, f_previous
+            older = step = current - previous
+        if abs(f_far) < abs(f_current):  # keep the better estimate as `current`
+            previous, current, far = current, far, current
+            f_previous, f_current, f_far = f_current, f_far, f_current
+        tolerance = (xtol + _ROOT_RTOL * abs(current)) / 2
+        half = (far - current) / 2
+        if f_current == 0 or abs(half) < tolerance:
+            return current
+        bisect = True
+        if abs(older) > tolerance and abs(f_current) < abs(f_previous):
+            if previous == far:  # two points: the secant
+                trial = -f_current * (current - previous) / (f_current - f_previous)
+            else:  # three points: inverse quadratic extrapolation
+                slope_previous = (f_previous - f_current) / (previous - current)
+                slope_far = (f_far - f_current) / (far - current)
+                trial = (
+                    -f_current
+                    * (f_far * slope_far - f_previous * slope_previous)
+                    / (slope_far * slope_previous * (f_far - f_previous))
+                )
+            if 2 * abs(trial) < min(abs(older), 3 * abs(half) - tolerance):
+                older, step, bisect = step, trial, False
+        if bisect:
+            older = step = half
+        previous, f_previous = current, f_current
+        current += step if abs(step) > tolerance else (tolerance if half > 0 else -tolerance)
+        f_current = value(current)
+    raise RuntimeError(f"no root to {xtol} after {maxiter} steps")
+
+
 def travel_distance_fit(
     distances_lambda: Sequence[float] | FloatArray, *, confidence: float = ALPHA_CONFIDENCE
 ) -> StretchedExponentialFit:
@@ -307,8 +373,6 @@ def travel_distance_fit(
     The interval is the profile likelihood's:
     {alpha : 2 (max log L - max over D0, s of log L(alpha)) <= chi2_1 quantile at `confidence`}.
     """
-    from scipy.optimize import brentq  # here: the workers, which never fit, skip its import
-
     d = np.asarray(distances_lambda, dtype=float)
     d = d[np.isfinite(d)]
     if d.size < MIN_FIT_SAMPLES:
@@ -343,7 +407,7 @@ def travel_distance_fit(
         while (direction * (bound - inner)) > 1e-12:
             outer = min(max(inner + direction * step, min(inner, bound)), max(inner, bound))
             if excess(outer) > 0:
-                end = brentq(excess, min(inner, outer), max(inner, outer), xtol=1e-4)
+                end = brent_root(excess, min(inner, outer), max(inner, outer), xtol=1e-4)
                 break
             inner, step = outer, step * 2.0
         ends.append(end)

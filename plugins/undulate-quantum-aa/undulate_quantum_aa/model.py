@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import eigh_tridiagonal
 
 FloatArray = NDArray[np.float64]
 
@@ -44,6 +43,8 @@ def eigenstates(
     Open boundaries use the tridiagonal solver; periodic ones close the ring with -J between
     sites L-1 and 0 (dense solver).
     """
+    from scipy.linalg import eigh_tridiagonal  # here: every run loads the plugin, few solve
+
     diagonal = onsite_potential(n_sites, v_over_j, beta, phase_rad)
     if not periodic:
         return eigh_tridiagonal(diagonal, -np.ones(n_sites - 1))

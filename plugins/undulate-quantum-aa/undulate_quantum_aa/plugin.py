@@ -46,8 +46,13 @@ class QuantumAAReference:
         if finite.sum() < 2:
             raise MetricUndefined("fewer than two finite center-of-mass samples")
         # Each sample stands for the time until the next one (the last for the mean interval).
-        dwell_s = np.diff(t, append=t[-1] + np.mean(np.diff(t)))[finite]
-        cell = np.floor(x[finite] / (self.cell_wavelengths * trajectory.wavelength_m)).astype(int)
+        steps = np.diff(t)
+        dwell_s = np.empty(t.size)
+        dwell_s[:-1] = steps
+        dwell_s[-1] = (t[-1] + steps.mean()) - t[-1]
+        if not finite.all():
+            x, dwell_s = x[finite], dwell_s[finite]
+        cell = np.floor(x / (self.cell_wavelengths * trajectory.wavelength_m)).astype(int)
         offset = cell - cell.min()  # cells counted from the lowest visited; no sort needed
         visited = np.bincount(offset) > 0
         p = np.bincount(offset, weights=dwell_s)[visited] / dwell_s.sum()
