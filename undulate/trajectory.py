@@ -13,6 +13,7 @@ Conventions (shared by every backend):
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
@@ -165,11 +166,21 @@ class Trajectory:
 
     def truncated(self, n_samples: int) -> Trajectory:
         """The first `n_samples` samples, with the same outcome and attributes."""
-        cut: dict[str, Any] = {}
+        return self.sliced(slice(0, n_samples))
+
+    def sliced(self, rows: slice) -> Trajectory:
+        """The samples in `rows`, with the same outcome and attributes (the same attrs dict).
+
+        A slice of a checked record is checked already, so the copy skips `__post_init__`:
+        the metrics slice every record at the end of its start transient.
+        """
+        record = copy.copy(self)
+        record.time_s = self.time_s[rows]
         for name in CHANNELS:
             value = getattr(self, name)
-            cut[name] = None if value is None else value[:n_samples]
-        return dataclasses.replace(self, time_s=self.time_s[:n_samples], **cut)
+            if value is not None:
+                setattr(record, name, value[rows])
+        return record
 
 
 class MissingChannelError(LookupError):

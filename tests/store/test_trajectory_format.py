@@ -191,3 +191,16 @@ def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
     given = ordinary.joint_torques_Nm[3, 2]
     assert as_read_back([ordinary])[0].joint_torques_Nm[3, 2] != given  # float32
     assert as_read_back([ordinary, huge])[0].joint_torques_Nm[3, 2] == given  # float64
+
+
+def test_a_sliced_record_holds_the_slice_of_every_channel_and_leaves_the_record_alone():
+    rng = np.random.default_rng(8)
+    record = full_trajectory(rng, n=50, trial_index=4)
+    before = {name: getattr(record, name).copy() for name in ("time_s", *record.channels)}
+    part = record.sliced(slice(7, None))
+    assert part.n_samples == 43 and part.channels == record.channels
+    assert (part.outcome, part.reason, part.attrs) == (record.outcome, record.reason, record.attrs)
+    for name, values in before.items():
+        np.testing.assert_array_equal(getattr(part, name), values[7:])
+        np.testing.assert_array_equal(getattr(record, name), values)  # the record unchanged
+    assert record.truncated(5).n_samples == 5 and record.n_samples == 50

@@ -7,15 +7,14 @@ column, so no number is ever made up for a quantity the trajectory does not dete
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from undulate.timeseries import typical_interval
-from undulate.trajectory import CHANNELS, FloatArray, Trajectory
+from undulate.trajectory import FloatArray, Trajectory
 
 if TYPE_CHECKING:
     from undulate.scenario.configuration import Configuration
@@ -131,8 +130,4 @@ def after_transient(trajectory: Trajectory, transient_s: float) -> Trajectory:
     first = min(first, trajectory.n_samples - 1)
     if first == 0:
         return trajectory
-    cut: dict[str, Any] = {
-        name: None if getattr(trajectory, name) is None else getattr(trajectory, name)[first:]
-        for name in CHANNELS
-    }
-    return dataclasses.replace(trajectory, time_s=time_s[first:], **cut)
+    return trajectory.sliced(slice(first, None))
