@@ -40,7 +40,6 @@ read; nothing writes them any more.
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import math
@@ -209,38 +208,59 @@ def _concatenated(name: str, trajectories: Sequence[Trajectory], n_rows: int) ->
     return out
 
 
-@dataclasses.dataclass(frozen=True)
-class _StoredForm:
-    """What a file of trajectories stores of them: channels in their dtype, attrs as JSON."""
+class StoredShard:
+    """Trajectories converted once to the form a file stores them in.
 
-    n_samples: Any  # (n,) int64
-    channels: dict[str, Any]
-    attrs_json: list[str]
+    The channels in their stored dtype and the attrs as JSON: a worker needs both the shard's
+    bytes (`encode`) and the records as they read back (`read_back`), from one conversion.
+    """
 
+    def __init__(self, trajectories: Sequence[Trajectory]) -> None:
+        for position, trajectory in enumerate(trajectories):
+            if not isinstance(trajectory, Trajectory):
+                raise TypeError(
+                    f"item {position} is a {type(trajectory).__name__}, not a Trajectory"
+                )
+        self.trajectories = list(trajectories)
+        self.n_samples = np.array([t.n_samples for t in trajectories], dtype=np.int64)
+        self.channels = _stored_channels(trajectories, int(self.n_samples.sum()))
+        self.attrs_json = [to_json(t.attrs) for t in trajectories]
 
-def _stored_form(trajectories: Sequence[Trajectory]) -> _StoredForm:
-    for position, trajectory in enumerate(trajectories):
-        if not isinstance(trajectory, Trajectory):
-            raise TypeError(f"item {position} is a {type(trajectory).__name__}, not a Trajectory")
-    n_samples = np.array([t.n_samples for t in trajectories], dtype=np.int64)
-    return _StoredForm(
-        n_samples,
-        _stored_channels(trajectories, int(n_samples.sum())),
-        [to_json(t.attrs) for t in trajectories],
-    )
+    def encode(self, metadata: Mapping[str, Any] | None = None, *, compress: bool = True) -> bytes:
+        """The file's bytes (`encode_trajectories`)."""
+        buffer = io.BytesIO()
+        _write_file(buffer, self, metadata or {}, compress)
+        return buffer.getvalue()
+
+    def read_back(self) -> list[Trajectory]:
+        """The records as a reader of the file gets them (`as_read_back`)."""
+        ends = np.cumsum(self.n_samples, dtype=np.int64)
+        rows = [slice(int(end - n), int(end)) for n, end in zip(self.n_samples, ends, strict=True)]
+        stored = {
+            name: np.asarray(values, dtype=np.float64) for name, values in self.channels.items()
+        }
+        return [
+            Trajectory(
+                time_s=stored["time_s"][rows[k]],
+                outcome=trajectory.outcome,
+                reason=str(trajectory.reason),
+                wavelength_m=float(trajectory.wavelength_m),
+                period_s=float(trajectory.period_s),
+                attrs=json.loads(self.attrs_json[k]),
+                **{name: stored[name][rows[k]] for name in trajectory.channels},
+            )
+            for k, trajectory in enumerate(self.trajectories)
+        ]
 
 
 def _write_file(
-    handle: Any,
-    trajectories: Sequence[Trajectory],
-    form: _StoredForm,
-    metadata: Mapping[str, Any],
-    compress: bool,
+    handle: Any, shard: StoredShard, metadata: Mapping[str, Any], compress: bool
 ) -> None:
     import h5py
 
+    trajectories = shard.trajectories
     numbering, numbers = index_numbering(trajectories)
-    n_samples, channels = form.n_samples, form.channels
+    n_samples, channels = shard.n_samples, shard.channels
     starts = np.concatenate(([0], np.cumsum(n_samples)[:-1])).astype(np.int64)
     text = h5py.string_dtype()
     index: dict[str, Any] = {
@@ -250,7 +270,7 @@ def _write_file(
         "outcome": np.array([str(t.outcome.value) for t in trajectories], dtype=object),
         "reason": np.array([str(t.reason) for t in trajectories], dtype=object),
         "channels": np.array([",".join(t.channels) for t in trajectories], dtype=object),
-        "attrs_json": np.array(form.attrs_json, dtype=object),
+        "attrs_json": np.array(shard.attrs_json, dtype=object),
         "wavelength_m": np.array([float(t.wavelength_m) for t in trajectories]),
         "period_s": np.array([float(t.period_s) for t in trajectories]),
     }
@@ -298,29 +318,7 @@ def encode_trajectories(
     `compress` gzips the channels (about half the bytes, for about 45 ms of CPU per MB stored:
     `compression_pays` says when that is worth it); every dataset is checksummed either way.
     """
-    return _encoded(trajectories, _stored_form(trajectories), metadata, compress)
-
-
-def encode_and_read_back(
-    trajectories: Sequence[Trajectory],
-    metadata: Mapping[str, Any] | None = None,
-    *,
-    compress: bool = True,
-) -> tuple[bytes, list[Trajectory]]:
-    """`encode_trajectories` and `as_read_back` of the same trajectories, sharing the work."""
-    form = _stored_form(trajectories)
-    return _encoded(trajectories, form, metadata, compress), _read_back(trajectories, form)
-
-
-def _encoded(
-    trajectories: Sequence[Trajectory],
-    form: _StoredForm,
-    metadata: Mapping[str, Any] | None,
-    compress: bool,
-) -> bytes:
-    buffer = io.BytesIO()
-    _write_file(buffer, trajectories, form, metadata or {}, compress)
-    return buffer.getvalue()
+    return StoredShard(trajectories).encode(metadata, compress=compress)
 
 
 def as_read_back(trajectories: Sequence[Trajectory]) -> list[Trajectory]:
@@ -331,25 +329,7 @@ def as_read_back(trajectories: Sequence[Trajectory]) -> list[Trajectory]:
     from these records (the metrics' per-trial rows, on a worker) equals what a reader of the
     stored shard computes.
     """
-    return _read_back(trajectories, _stored_form(trajectories))
-
-
-def _read_back(trajectories: Sequence[Trajectory], form: _StoredForm) -> list[Trajectory]:
-    ends = np.cumsum(form.n_samples, dtype=np.int64)
-    rows = [slice(int(end - n), int(end)) for n, end in zip(form.n_samples, ends, strict=True)]
-    stored = {name: np.asarray(values, dtype=np.float64) for name, values in form.channels.items()}
-    return [
-        Trajectory(
-            time_s=stored["time_s"][rows[k]],
-            outcome=trajectory.outcome,
-            reason=str(trajectory.reason),
-            wavelength_m=float(trajectory.wavelength_m),
-            period_s=float(trajectory.period_s),
-            attrs=json.loads(form.attrs_json[k]),
-            **{name: stored[name][rows[k]] for name in trajectory.channels},
-        )
-        for k, trajectory in enumerate(trajectories)
-    ]
+    return StoredShard(trajectories).read_back()
 
 
 #: CPU time gzip level 1 with byte shuffling takes per MB of float32 channel data [s]

@@ -159,7 +159,7 @@ def test_compression_is_chosen_when_it_costs_a_tenth_of_the_compute_time_or_less
 
 def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
     """The worker's metrics see the shard as a reader of the run will (float32, JSON attrs)."""
-    from undulate.trajectory_format import as_read_back, encode_and_read_back
+    from undulate.trajectory_format import StoredShard, as_read_back
 
     rng = np.random.default_rng(5)
     ordinary = full_trajectory(rng, trial_index=0)
@@ -170,7 +170,8 @@ def test_as_read_back_gives_what_reading_the_encoded_file_gives(tmp_path):
     dead = failed_trajectory("worker died", trial_index=2)  # no samples at all
     for shard in ([ordinary], [ordinary, huge], [ordinary, dead, huge]):
         path = tmp_path / "shard.h5"
-        payload, read_back = encode_and_read_back(shard, compress=False)
+        stored = StoredShard(shard)
+        payload, read_back = stored.encode(compress=False), stored.read_back()
         assert payload == encode_trajectories(shard, compress=False)
         path.write_bytes(payload)
         both = zip(as_read_back(shard), read_back, read_trajectories(path), strict=True)

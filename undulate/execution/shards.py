@@ -17,12 +17,7 @@ from typing import Any
 
 from undulate.backends.base import Backend
 from undulate.scenario import Configuration, TrialSpec
-from undulate.store.format import (
-    compression_pays,
-    encode_and_read_back,
-    encode_trajectories,
-    failed_trajectory,
-)
+from undulate.store.format import StoredShard, compression_pays, failed_trajectory
 from undulate.trajectory import Trajectory
 
 _REASON_CHARS = 300
@@ -229,11 +224,13 @@ def _result(
 ) -> ShardResult:
     metadata = task.metadata if metadata is None else metadata
     try:
-        payload, stored = _encoded(task, records, metadata, compression_pays(records, compute_s))
+        shard = StoredShard(records)
+        payload = shard.encode(metadata, compress=compression_pays(records, compute_s))
     except Exception as error:  # a record h5py cannot store: keep the trials, as failures
         reason = f"cannot store the trajectory: {one_line(error)}"
         records = [failed_record(task, trial, reason) for trial in task.trials]
-        payload, stored = _encoded(task, records, task.metadata, True)
+        shard = StoredShard(records)
+        payload = shard.encode(task.metadata)
     return ShardResult(
         config_index=task.config.index,
         trial_indices=tuple(int(r.attrs["trial_index"]) for r in records),
@@ -241,27 +238,18 @@ def _result(
         reasons=tuple(r.reason for r in records),
         payload=payload,
         compute_s=compute_s,
-        summary=_summary(task, stored),
+        summary=_summary(task, shard),
     )
 
 
-def _encoded(
-    task: ShardTask, records: list[Trajectory], metadata: dict[str, Any], compress: bool
-) -> tuple[bytes, list[Trajectory] | None]:
-    """The shard's bytes, and its records as they read back where the task summarizes them."""
-    if task.summarize is None:
-        return encode_trajectories(records, metadata, compress=compress), None
-    return encode_and_read_back(records, metadata, compress=compress)
-
-
-def _summary(task: ShardTask, stored: list[Trajectory] | None) -> Any:
-    """The task's summary of its records as the shard stores them; None on error.
+def _summary(task: ShardTask, shard: StoredShard) -> Any:
+    """The task's summary of the records as the shard stores them; None on error.
 
     On error the caller summarizes the stored shard instead.
     """
-    if task.summarize is None or stored is None:
+    if task.summarize is None:
         return None
     try:
-        return task.summarize(task.config, stored)
+        return task.summarize(task.config, shard.read_back())
     except Exception:  # the shard is stored either way; its summary can be made from it
         return None
