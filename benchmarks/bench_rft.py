@@ -14,7 +14,8 @@ per-trial maxima, in wavelengths. The target: under 0.15 s, within 1e-6 lambda.
     .venv/bin/python benchmarks/bench_rft.py --end-to-end --profile   # and where its time goes
 
 --end-to-end times `undulate run scenarios/rft_golden.yaml --backend rft --workers 1` (through
-`undulate.api.run`, into a temporary directory) against the integration alone, wall time and
+`undulate.api.run`, into a temporary directory, and as typed, in a fresh process) against the
+integration alone, wall time and
 CPU time (this process and its worker), and then each stage of the pipeline in this process, on
 the same trials: integration, recording (the backend's `run_trials`: integration, the channels
 the scenario asks for, termination), and what the worker does next, encoding the HDF5 shards
@@ -36,6 +37,8 @@ import math
 import pstats
 import resource
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -103,6 +106,15 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
         with tempfile.TemporaryDirectory() as out:
             api.run(scenario, "rft", workers=1, out=Path(out) / "run", progress=False)
 
+    def typed() -> None:  # a fresh process: its imports and the CLI's start-up included
+        with tempfile.TemporaryDirectory() as out:
+            command = [
+                str(Path(sys.executable).with_name("undulate")),
+                *("run", str(SCENARIO), "--backend", "rft", "--trials", str(n_trials)),
+                *("--workers", "1", "--no-progress", "--out", str(Path(out) / "run")),
+            ]
+            subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+
     def integration() -> None:
         for config in configs:
             backend = RFTBackend.for_configuration(config)
@@ -152,11 +164,16 @@ def end_to_end(n_trials: int, repeats: int, profile: bool) -> None:
     total = n_trials * len(configs)
     print(f"end to end: rft_golden, {len(configs)} points x {n_trials} trials = {total} trials")
     wall_e2e, cpu_e2e, _ = timed(pipeline, repeats)
+    wall_typed, cpu_typed, _ = timed(typed, repeats)
     wall_int, cpu_int, _ = timed(integration, repeats)
     print(f"  channels recorded: {', '.join(scenario.recording.channels)}")
     print(
         f"  undulate run --workers 1: {wall_e2e:7.2f} s wall, {cpu_e2e:.2f} s CPU (this process "
         f"and its worker), median of {repeats}"
+    )
+    print(
+        f"  the command as typed:     {wall_typed:7.2f} s wall, {cpu_typed:.2f} s CPU (a fresh "
+        "process: imports and start-up included)"
     )
     print(f"  integration alone:        {wall_int:7.2f} s wall, {cpu_int:.2f} s CPU")
     print(
