@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Iterable, Sequence
 
@@ -397,6 +398,7 @@ def travel_distance_fit(
     # half the chi-squared(1) quantile at `confidence`: (sqrt(2) erfinv(c))^2 / 2
     drop = float(special.erfinv(confidence)) ** 2
 
+    @functools.cache  # the root finder starts from the bracket's ends, already evaluated
     def excess(log_alpha: float) -> float:
         return peak - _profile(y, log_alpha, nuisance)[0] - drop
 
