@@ -48,6 +48,7 @@ SETTINGS: dict[str, list[str]] = {
     "sap_10ms": [*SERVO, "backends.drake.time_step_s=0.01"],
     "point_5ms": [*SERVO, "backends.drake.time_step_s=0.005", "backends.drake.contact_model=point"],
     "point_10ms": [*SERVO, "backends.drake.time_step_s=0.01", "backends.drake.contact_model=point"],
+    "paper_servo_ref_0.5ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.0005"],
     "paper_servo_ref_1ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.001"],
     "paper_servo_2ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.002"],
 }
