@@ -50,6 +50,7 @@ SETTINGS: dict[str, list[str]] = {
     "point_10ms": [*SERVO, "backends.drake.time_step_s=0.01", "backends.drake.contact_model=point"],
     "paper_servo_ref_0.5ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.0005"],
     "paper_servo_ref_1ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.001"],
+    "paper_servo_1.5ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.0015"],
     "paper_servo_2ms": [*PAPER_SERVO, "backends.drake.time_step_s=0.002"],
 }
 
