@@ -63,6 +63,9 @@ START_RAMP_CYCLES = 1.0
 BETAS = 'golden, "1/2", "2/3"'
 #: The seed of the published multibody golden runs (trials.seed; the scenarios' own is 1).
 MULTIBODY_SEED = 3
+#: The step of the published Drake runs, the backend's default when they were made
+#: (docs/physics/drake.md, section 12.3): stated, so that they resume and extend as they were.
+DRAKE_STEP = "backends.drake.time_step_s=0.002"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,6 +98,8 @@ class PlannedRun:
             # The straight start's ramp, stated: the metrics measure from its end only when the
             # scenario names it (a default-only section gives a transient of 0 s).
             overrides.append(f"backends.{self.backend}.start_ramp_cycles={START_RAMP_CYCLES:g}")
+        if self.backend == "drake":
+            overrides.append(DRAKE_STEP)
         if self.seed is not None:
             overrides.append(f"trials.seed={self.seed}")
         return overrides

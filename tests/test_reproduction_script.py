@@ -99,6 +99,7 @@ def test_a_split_run_has_one_directory_and_command_per_point(tmp_path: Path) -> 
     command = " ".join(golden.command(100, 1, tmp_path, 0.35))
     assert "sweep.axes.0.values=[0.35]" in command
     assert f"trials.seed={script.MULTIBODY_SEED}" in command
+    assert script.DRAKE_STEP in command  # the published runs' step, whatever the default
     assert command.endswith(f"--out {tmp_path}/aa_golden_drake/h0.35 --no-progress")
     split = {r.name for r in script.plan() if r.split}
     assert split == {f"aa_golden{s}_{b}" for s in ("", "_torque") for b in ("drake", "mujoco")}

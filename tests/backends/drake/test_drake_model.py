@@ -133,10 +133,10 @@ def test_module_inertia_is_the_scene_descriptions():
 
 
 def test_record_has_every_channel_at_the_recording_rate():
-    # At the default step (2 ms) every 500 Hz sample falls on a step.
+    # At the default step (1.5 ms) the 500 Hz samples fall between steps, interpolated.
     config = config_of(cycles=0.5, termination=[{"kind": "time_limit"}])
     record = DrakeBackend().run_trial(config, trial_specs(config, 1)[0])
-    assert record.attrs["time_step_s"] == 0.002
+    assert record.attrs["time_step_s"] == 0.0015
     assert record.outcome == Outcome.TIME_LIMIT
     assert record.channels == CHANNELS
     assert record.n_samples == 501 and record.time_s[-1] == pytest.approx(1.0)

@@ -1,7 +1,8 @@
 """A trial's record at the default options stays what it was: speed work must not move the physics.
 
 The reference (`data/reference_trial.npz`) is one golden trial at h/d = 0.65 (seed 1, trial 1),
-1.5 gait cycles at the default options, so it covers the start ramp and the first hydroelastic
+1.5 gait cycles at the default options with the 2 ms step (the default step when it was written;
+docs/physics/drake.md, section 12.3), so it covers the start ramp and the first hydroelastic
 boulder contacts. It was written by this module's `write_reference` from the diagram as it was
 before the per-step logging changed. Drake's discrete solve is deterministic on one thread, so
 a change that only reorganizes how the diagram is driven or recorded reproduces the record to
@@ -30,8 +31,9 @@ SUBSAMPLE = 10
 
 
 def reference_trial() -> dict[str, np.ndarray]:
-    """The reference trial's time and channels at the default options, subsampled."""
+    """The reference trial's time and channels at the default options and 2 ms, subsampled."""
     from undulate.backends.drake import DrakeBackend
+    from undulate.backends.drake.options import DrakeOptions
 
     scenario = load_scenario(
         ROOT / "scenarios" / "aa_golden.yaml",
@@ -41,7 +43,8 @@ def reference_trial() -> dict[str, np.ndarray]:
         ],
     )
     config = configurations(scenario)[0]
-    record = DrakeBackend().run_trial(config, trial_specs(config, 2)[1])
+    backend = DrakeBackend(DrakeOptions(time_step_s=0.002))
+    record = backend.run_trial(config, trial_specs(config, 2)[1])
     return {name: getattr(record, name)[::SUBSAMPLE] for name in ("time_s", *CHANNELS)}
 
 

@@ -20,13 +20,14 @@ class DrakeOptions(MultibodyStartOptions):
     """
 
     time_step_s: float = Field(
-        0.002,
+        0.0015,
         gt=0,
         le=0.02,
-        description="discrete step of the plant [s]; the 2 ms default fails the strict "
-        "convergence test against a 1 ms reference at h/d = 0.65, as do 5 and 10 ms "
-        "(docs/physics/drake.md, section 12); 1 ms costs twice as much; the paper's 10 ms flips "
-        "every trial there within one period",
+        description="discrete step of the plant [s]; 1.5 ms is the fastest step that passes the "
+        "strict convergence test against a 1 ms reference (2 ms fails at h/d = 0.3 and 0.65, "
+        "and costs 1/1.23 as much), though a 0.5 ms check moves the trapped creep at h = d "
+        "(docs/physics/drake.md, section 12.3); the paper's 10 ms flips every trial at "
+        "h/d = 0.65 within one period",
     )
     discrete_contact_approximation: Literal["lagged", "similar", "sap"] = Field(
         "sap",
