@@ -5,7 +5,7 @@
     python benchmarks/bench_drake.py --costs --repeats 1          # contact-cost study (bare)
 
 For the golden scenario at h = 0 and h = 0.65 d, hydroelastic (the default) and point contact at
-the default 2 ms step, each trial runs its full 20 s (termination by time limit only, so every
+the default step (1.5 ms), each trial runs its full 20 s (termination by time limit only, so every
 trial simulates the same time). Prints medians over `--repeats` trials (different initial
 phases), wall and CPU time per trial, the real-time factor (20 s / median wall time), the time
 spent inside Drake's `Simulator.AdvanceTo` and the scene build (once per configuration), and the
@@ -42,12 +42,15 @@ SCENARIO = "scenarios/aa_golden.yaml"
 #: Simulated time of every timed trial [s].
 TRIAL_S = 20.0
 
+#: The default step, in the case names [ms].
+_STEP_MS = f"{DrakeOptions().time_step_s * 1e3:g} ms"
 CASES: list[tuple[str, dict[str, Any]]] = [
-    ("hydroelastic (default, 2 ms)", {}),
-    ("point contact (2 ms)", {"contact_model": "point"}),
+    (f"hydroelastic (default, {_STEP_MS})", {}),
+    (f"point contact ({_STEP_MS})", {"contact_model": "point"}),
 ]
 
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
+    ("hydro, 2 ms step (the default until 1.5 ms)", {"time_step_s": 0.002}),
     ("hydro, 10 ms step (the paper's)", {"time_step_s": 0.01}),
     ("point, 10 ms step", {"contact_model": "point", "time_step_s": 0.01}),
     ("hydro, 5 ms step", {"time_step_s": 0.005}),
