@@ -520,11 +520,11 @@ def _merged_tables(parts: Sequence[_ConfigTables]) -> _ConfigTables:
     merged = []
     for which, keys in ((0, ["config_index", "trial_index"]), (1, ["config_index"])):
         frames = sorted((part[which] for part in parts), key=_first_config)
-        columns = list(dict.fromkeys(c for frame in frames for c in frame.columns))
         if all(frame.dtypes.to_dict() == frames[0].dtypes.to_dict() for frame in frames):
             # the same columns of the same types: stacking them is building them from the rows
             table = pd.concat(frames, ignore_index=True)
         else:
+            columns = list(dict.fromkeys(c for frame in frames for c in frame.columns))
             records = [row for frame in frames for row in frame.to_dict("records")]
             table = pd.DataFrame(records, columns=columns)
         merged.append(table.sort_values(keys, kind="stable", ignore_index=True))

@@ -125,3 +125,41 @@ def test_a_plateau_peak_is_its_middle_and_a_first_sample_can_be_a_peak():
     assert peaks.tolist() == [0, 3] and bases.tolist() == [1, 6]
     np.testing.assert_allclose(lost, [0.5, 1.1])
     assert [(int(p), int(b)) for p, b, _ in reference_swings(x, 0.05)] == [(0, 1), (3, 6)]
+
+
+def test_the_detectors_match_scipy_on_rft_records_with_swings_and_traps():
+    """Records of a real backend, from t = 0 (the start's settling included), where the golden
+    landscape makes the robot swing back and trap (Gamma/Delta 0.75-1)."""
+    from pathlib import Path
+
+    from undulate.backends.rft import RFTBackend
+    from undulate.metrics.travel import position_grid, position_in_wavelengths
+    from undulate.scenario import configurations, load_scenario, trial_specs
+
+    golden = Path(__file__).resolve().parents[2] / "scenarios" / "rft_golden.yaml"
+    scenario = load_scenario(
+        golden,
+        [
+            "trials.count=8",
+            "recording.channels=[com_m]",
+            "sweep.axes.0.values=[0.75, 0.875, 1.0]",
+        ],
+    )
+    grids = []
+    for config in configurations(scenario):
+        records = RFTBackend.for_configuration(config).run_trials(config, trial_specs(config))
+        grids += [position_grid(*position_in_wavelengths(record))[1] for record in records]
+    x = np.stack(grids)
+    xbar, covered = _motion_kernel.trap_cover(x, GRID_PER_PERIOD, 401, 0.25)
+    want_xbar, want_covered = reference_trap_cover(x, GRID_PER_PERIOD, 401, 0.25)
+    np.testing.assert_array_equal(xbar, want_xbar)
+    np.testing.assert_array_equal(covered, want_covered)
+    swings = 0
+    for row in x:
+        peaks, bases, lost = _motion_kernel.backward_swings(row, 0.05)
+        want = reference_swings(row, 0.05)
+        assert list(zip(peaks.tolist(), bases.tolist(), lost.tolist(), strict=True)) == [
+            (int(p), int(b), float(d)) for p, b, d in want
+        ]
+        swings += len(want)
+    assert swings > 0 and want_covered.any() and not want_covered.all()

@@ -80,7 +80,7 @@ def trap_cover(x, n, w, band):  # pragma: no cover - compiled
             value = x[r, i]
             if np.isfinite(value):
                 total += value
-            else:
+            else:  # np.cumsum of the record with NaN as 0.0 (which also turns -0.0 into 0.0)
                 total += 0.0
                 missing += 1
             csum[i + 1] = total
@@ -111,10 +111,6 @@ def _window_extremes(values, reach, top, bottom):  # pragma: no cover - compiled
     unknown = np.zeros(size + 1, dtype=np.int64)
     for i in range(size):
         unknown[i + 1] = unknown[i] + (0 if np.isfinite(values[i]) else 1)
-    for i in range(size):
-        lo, hi = i - reach, i + reach + 1
-        if lo < 0 or hi > size or unknown[hi] - unknown[lo] > 0:
-            top[i], bottom[i] = np.inf, -np.inf
     # van Herk / Gil-Werman: blocks of the window's length, running extremes from both sides
     width = 2 * reach + 1
     ahead_max, ahead_min = np.empty(size), np.empty(size)
@@ -134,9 +130,10 @@ def _window_extremes(values, reach, top, bottom):  # pragma: no cover - compiled
     for i in range(size):
         lo, hi = i - reach, i + reach
         if lo < 0 or hi >= size or unknown[hi + 1] - unknown[lo] > 0:
-            continue
-        top[i] = max(back_max[lo], ahead_max[hi])
-        bottom[i] = min(back_min[lo], ahead_min[hi])
+            top[i], bottom[i] = np.inf, -np.inf
+        else:
+            top[i] = max(back_max[lo], ahead_max[hi])
+            bottom[i] = min(back_min[lo], ahead_min[hi])
 
 
 @njit(cache=True)
