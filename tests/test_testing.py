@@ -39,7 +39,7 @@ from undulate.termination.base import TerminationContext, TerminationRuleSpec
 from undulate.terrain.aubry_andre import AubryAndreTerrain
 from undulate.terrain.layout import TerrainLayout
 from undulate.testing import ContractViolation
-from undulate.trajectory import Outcome, Trajectory
+from undulate.trajectory import MissingChannelError, Outcome, Trajectory
 
 
 class KinematicOptions(StrictModel):
@@ -580,9 +580,46 @@ def never_defined(trajectory):
     raise MetricUndefined("never")
 
 
+class ProgressInBatches:
+    """A batch that gives the call's values: the progress of each record."""
+
+    def __call__(self, trajectory):
+        return forward_progress(trajectory)
+
+    def batch(self, trajectories):
+        return [self._one(trajectory) for trajectory in trajectories]
+
+    @staticmethod
+    def _one(trajectory):
+        try:
+            return forward_progress(trajectory)
+        except (MetricUndefined, MissingChannelError) as error:
+            return error
+
+
+class BatchOffByARoundOff(ProgressInBatches):
+    def batch(self, trajectories):
+        found = super().batch(trajectories)
+        return [
+            v if isinstance(v, Exception) else {"progress_m": v["progress_m"] * (1 + 2e-16)}
+            for v in found
+        ]
+
+
+class BatchWithAnotherReason(ProgressInBatches):
+    def batch(self, trajectories):
+        return [MetricUndefined("not in a batch") for _ in trajectories]
+
+
+class BatchOneShort(ProgressInBatches):
+    def batch(self, trajectories):
+        return super().batch(trajectories)[1:]
+
+
 def test_well_behaved_metrics_pass():
     testing.check_metric(forward_progress)
     testing.check_metric(ProgressWithSummary(), name="progress_with_summary")
+    testing.check_metric(ProgressInBatches())
     for name in registry.names("metrics"):
         testing.check_metric(name)
 
@@ -600,6 +637,9 @@ def test_well_behaved_metrics_pass():
         (noisy_metric, "metrics.determinism"),
         (ProgressWithSummary, "metrics.callable"),
         (BadSummary(), "metrics.per_configuration"),
+        (BatchOffByARoundOff(), "metrics.batch"),
+        (BatchWithAnotherReason(), "metrics.batch"),
+        (BatchOneShort(), "metrics.batch"),
     ],
     ids=lambda v: getattr(v, "__name__", type(v).__name__),
 )

@@ -209,6 +209,52 @@ def test_plugin_columns_and_failures(configs):
     )
 
 
+class EndInBatches:
+    """x at the end of each record, by the call and by a batch that drops every other record."""
+
+    def __init__(self, batch_error=None):
+        self.batch_error = batch_error
+        self.batched = 0
+
+    def __call__(self, trajectory):
+        trajectory.require("com_m")
+        if trajectory.attrs["trial_index"] == 2:
+            raise MetricUndefined("trial 2 is not measured")
+        return {"x_m": float(trajectory.com_m[-1, 0])}
+
+    def batch(self, trajectories):
+        if self.batch_error is not None:
+            raise self.batch_error
+        found = []
+        for k, record in enumerate(trajectories):
+            if k % 2:
+                found.append(None)  # left to the call
+            elif record.attrs["trial_index"] == 2:
+                found.append(MetricUndefined("trial 2 is not measured"))
+            else:
+                found.append({"x_m": float(record.com_m[-1, 0])})
+                self.batched += 1
+        return found
+
+
+def test_a_plugin_batch_gives_the_rows_its_call_gives(configs):
+    records = [full_trial(i, speed=0.9 + 0.05 * i) for i in range(6)]
+    called, _ = build_tables(
+        [(configs[0], records)], plugins={"end": lambda tr: EndInBatches()(tr)}
+    )
+    batched_plugin = EndInBatches()
+    batched, _ = build_tables([(configs[0], records)], plugins={"end": batched_plugin})
+    assert batched_plugin.batched == 2  # trials 0 and 4 from the batch, 2 undefined there
+    pd.testing.assert_frame_equal(batched, called)
+    assert "plugin end: trial 2 is not measured" in batched.loc[2, "undefined"]
+    assert np.isnan(batched.loc[2, "end__x_m"])
+
+    failing = EndInBatches(batch_error=RuntimeError("no batch today"))
+    with pytest.warns(UserWarning, match="'end': batch failed .*no batch today.*one record at a"):
+        fallen_back, _ = build_tables([(configs[0], records)], plugins={"end": failing})
+    pd.testing.assert_frame_equal(fallen_back, called)
+
+
 def test_registered_plugins_run_by_default(configs):
     registry.register("metrics", "end_x", lambda tr: {"m": float(tr.com_m[-1, 0])})
     try:

@@ -407,9 +407,8 @@ def _trial_rows_together(
                 spectrum_periods=spectrum.segment_periods,
             )
         _tracking_columns(record, row, period)
-    for row, trajectory in zip(rows, trajectories, strict=True):
-        for name, plugin in plugins:
-            _plugin_columns(name, plugin, trajectory, row)
+    for name, plugin in plugins:
+        _plugin_columns_together(name, plugin, trajectories, rows)
     return [
         ({k: (math.nan if v is None else v) for k, v in row.finish().items()}, trace)
         for row, trace in zip(rows, traces, strict=True)
@@ -523,9 +522,14 @@ def _record_motion_events(
         values["longest_trap_periods"] = 0.0
 
 
-def _plugin_columns(name: str, plugin: Plugin, trajectory: Trajectory, row: _Row) -> None:
+def _plugin_columns(
+    name: str, plugin: Plugin, trajectory: Trajectory, row: _Row, batched: Any = None
+) -> None:
+    """The plugin's columns into `row`, from `batched` (its batch's result) or from its call."""
     try:
-        produced = plugin(trajectory)
+        if isinstance(batched, _UNDEFINED_ERRORS):
+            raise batched
+        produced = plugin(trajectory) if batched is None else batched
         columns = {f"{name}__{key}": _scalar(value) for key, value in produced.items()}
     except _UNDEFINED_ERRORS as error:
         row.undefined_because(f"plugin {name}", error)
@@ -535,6 +539,33 @@ def _plugin_columns(name: str, plugin: Plugin, trajectory: Trajectory, row: _Row
         row.undefined_because(f"plugin {name}", f"failed: {type(error).__name__}: {error}")
         return
     row.values.update(columns)
+
+
+def _plugin_columns_together(
+    name: str, plugin: Plugin, trajectories: Sequence[Trajectory], rows: Sequence[_Row]
+) -> None:
+    """`_plugin_columns` of each trajectory, from the plugin's `batch` where it has one.
+
+    `batch` returns, per record, its columns, the `MetricUndefined` or `MissingChannelError`
+    the plugin's call would raise, or None for a record it leaves to that call. A batch that
+    fails is set aside for this shard (warned), and every record is measured one at a time.
+    """
+    batch = getattr(plugin, "batch", None)
+    found: Sequence[Any] = [None] * len(trajectories)
+    if callable(batch):
+        try:
+            found = batch(trajectories)
+            if len(found) != len(trajectories):
+                raise ValueError(f"{len(found)} results for {len(trajectories)} records")
+        except Exception as error:  # the per-record call still measures every record
+            warnings.warn(
+                f"metric plugin {name!r}: batch failed ({type(error).__name__}: {error}); "
+                "measuring one record at a time",
+                stacklevel=4,
+            )
+            found = [None] * len(trajectories)
+    for row, trajectory, result in zip(rows, trajectories, found, strict=True):
+        _plugin_columns(name, plugin, trajectory, row, result)
 
 
 def trial_metrics(

@@ -53,12 +53,28 @@ def _module_distributions() -> dict[str, list[str]]:
     return dict(importlib_metadata.packages_distributions())
 
 
+@functools.cache
+def _distribution_providing(top: str) -> str | None:
+    """The distribution providing top-level module `top`.
+
+    First the one named like the module, if its top_level.txt lists it: that needs no scan of
+    every installed distribution's file list, which costs a run a fifth of a second.
+    """
+    for candidate in dict.fromkeys((top, top.replace("_", "-"))):
+        try:
+            found = importlib_metadata.distribution(candidate)
+        except importlib_metadata.PackageNotFoundError:
+            continue
+        if top in (found.read_text("top_level.txt") or "").split():
+            return str(found.metadata["Name"])
+    names = _module_distributions().get(top)
+    return names[0] if names else None
+
+
 def distribution_of(obj: Any) -> str | None:
     """The installed distribution that provides the module defining `obj` (a class or object)."""
     module = getattr(obj, "__module__", None) or type(obj).__module__
-    top = str(module).split(".")[0]
-    names = _module_distributions().get(top)
-    return names[0] if names else None
+    return _distribution_providing(str(module).split(".")[0])
 
 
 def distributions_of(objects: Iterable[Any]) -> list[str]:

@@ -608,7 +608,9 @@ class RunStore:
             "tables": self._tables,
             "shards": [record.to_json() for record in self._records],
         }
-        text = json.dumps(sealed(manifest), indent=1) + "\n"
+        # compact: the C encoder writes it several times faster than an indented dump, and a
+        # long run rewrites it every couple of seconds (`undulate info` shows what it holds)
+        text = json.dumps(sealed(manifest), separators=(",", ":")) + "\n"
         self._write(self.run_dir / MANIFEST_FILE, text.encode())
         self._dirty = False
         self._last_flush = time.monotonic()

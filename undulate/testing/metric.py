@@ -4,7 +4,8 @@ A metric plugin is a callable ``(Trajectory) -> Mapping[str, float | int | str]`
 of plugin ``name`` becomes the per-trial column ``name__k``. Where the record cannot support the
 quantity it raises `MissingChannelError` (via `Trajectory.require`) or `MetricUndefined`, which
 the tables turn into NaN and a reason. An optional ``per_configuration(trial_rows) -> Mapping``
-replaces the default mean and standard deviation per configuration.
+replaces the default mean and standard deviation per configuration, and an optional
+``batch(trajectories)`` gives the call's columns of many records at once.
 """
 
 from __future__ import annotations
@@ -235,6 +236,64 @@ def _check_per_configuration(metric: Any, name: str | None = None) -> None:
     )
 
 
+def _call(found: Resolved, record: Trajectory) -> Mapping[str, Any] | Exception:
+    """The plugin's columns for one record, or the `MetricUndefined`/missing channel it raised."""
+    try:
+        return dict(found.obj(record))
+    except _UNDEFINED as error:
+        return error
+
+
+def _check_batch(metric: Any) -> None:
+    found = _resolve(metric)
+    batch = getattr(found.obj, "batch", None)
+    if batch is None:
+        return
+    _require(
+        callable(batch),
+        "metrics.batch",
+        found.subject,
+        "batch must be callable with a sequence of trajectories",
+    )
+    full = _full_records()
+    groups = [
+        ("the probe records of one time base", [full[1], full[1], full[0]]),
+        ("the probe records", full),
+        ("records a metric may not support", [record for _, record in _degraded_records()]),
+    ]
+    for what, records in groups:
+        try:
+            results = list(batch(records))
+        except Exception as error:
+            raise ContractViolation(
+                "metrics.batch",
+                found.subject,
+                f"batch raised {type(error).__name__}: {error} on {what}; return, per record, "
+                "its columns, the MetricUndefined the call raises, or None",
+            ) from error
+        _require(
+            len(results) == len(records),
+            "metrics.batch",
+            found.subject,
+            f"batch gave {len(results)} results for {len(records)} records ({what})",
+        )
+        for index, (record, result) in enumerate(zip(records, results, strict=True)):
+            if result is None:
+                continue
+            expected = _call(found, record)
+            if isinstance(expected, Exception) or isinstance(result, Exception):
+                same = type(result) is type(expected) and str(result) == str(expected)
+            else:
+                same = _same_values(dict(result), expected)
+            _require(
+                same,
+                "metrics.batch",
+                found.subject,
+                f"batch gave {result!r} for record {index} of {what}, where the call gives "
+                f"{expected!r}: a batch must give the call's values to the bit",
+            )
+
+
 def metric_checks(name: str | None = None) -> list[Check]:
     """The metric contract's checks, each run as ``check(metric)``.
 
@@ -249,6 +308,7 @@ def metric_checks(name: str | None = None) -> list[Check]:
         Check("metrics.undefined", _check_degraded_records),
         Check("metrics.determinism", _check_determinism),
         Check("metrics.per_configuration", _check_per_configuration, {"name": name}),
+        Check("metrics.batch", _check_batch),
     ]
 
 

@@ -58,6 +58,43 @@ class QuantumAAReference:
         p = np.bincount(offset, weights=dwell_s)[visited] / dwell_s.sum()
         return {"occupation_ipr": float(np.sum(p**2)), "cells_visited": int(p.size)}
 
+    def batch(self, trajectories: Sequence[Trajectory]) -> list[dict[str, float | int] | None]:
+        """The call's columns of records on one time base with finite centers, all at once.
+
+        The cells of every record are counted in one `np.bincount` (each record's cells offset
+        past the previous record's), which adds each cell's dwell times in the call's order, so
+        the values are the call's to the bit. Any other batch is left to the call (None).
+        """
+        first = trajectories[0] if trajectories else None
+        if first is None or any(
+            t.com_m is None
+            or t.wavelength_m != first.wavelength_m
+            or not np.array_equal(t.time_s, first.time_s)
+            for t in trajectories
+        ):
+            return [None] * len(trajectories)
+        x = np.stack([np.asarray(t.com_m[:, 0], dtype=float) for t in trajectories])  # type: ignore[index]
+        t = first.time_s
+        if t.size < 2 or not np.isfinite(x).all():
+            return [None] * len(trajectories)
+        steps = np.diff(t)
+        dwell_s = np.empty(t.size)
+        dwell_s[:-1] = steps
+        dwell_s[-1] = (t[-1] + steps.mean()) - t[-1]
+        cell = np.floor(x / (self.cell_wavelengths * first.wavelength_m)).astype(int)
+        offset = cell - cell.min(axis=1, keepdims=True)
+        width = int(offset.max()) + 1
+        flat = (offset + width * np.arange(len(trajectories))[:, None]).ravel()
+        size = width * len(trajectories)
+        visits = np.bincount(flat, minlength=size).reshape(-1, width)
+        dwell = np.bincount(flat, weights=np.tile(dwell_s, len(trajectories)), minlength=size)
+        total_s = dwell_s.sum()
+        found: list[dict[str, float | int] | None] = []
+        for visited, times in zip(visits > 0, dwell.reshape(-1, width), strict=True):
+            p = times[visited] / total_s
+            found.append({"occupation_ipr": float(np.sum(p**2)), "cells_visited": int(p.size)})
+        return found
+
     @staticmethod
     def reference(
         v_over_j: Sequence[float] | None = None, n_sites: int = 610, beta: float = GOLDEN_BETA

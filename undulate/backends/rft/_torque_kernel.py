@@ -53,6 +53,9 @@ def joint_torques(  # pragma: no cover - compiled
     n_terms, n_joints = plus_integrals.shape
     uniform = np.empty(n_joints)
     weighted = np.empty(n_joints)
+    # exp(i z) of each landscape term: its cosine and sine also give the velocity. cmath.exp of
+    # an imaginary argument is exp(0) (cos z + i sin z), so this is the same number, computed once.
+    terms = np.empty(n_terms, dtype=np.complex128)
     for i in range(n):
         for s in range(n_samples):
             x, t = x_m[i, s], t_s[s]
@@ -61,13 +64,15 @@ def joint_torques(  # pragma: no cover - compiled
             velocity = 0.0
             for j in range(n_terms):
                 z = q[j] * x + psi[j]
-                velocity += math.sin(z) * (p[j] + g[j] * cos_tau) + math.cos(z) * hh[j] * sin_tau
+                cos_z, sin_z = math.cos(z), math.sin(z)
+                velocity += sin_z * (p[j] + g[j] * cos_tau) + cos_z * hh[j] * sin_tau
+                terms[j] = complex(cos_z, sin_z)
             u = cmath.exp(1j * (omega * t + wave_phase[i]))
             for m in range(n_joints):
                 uniform[m] = (u * uniform_integrals[m]).real
                 weighted[m] = uniform[m]
             for j in range(n_terms):
-                v = cmath.exp(1j * (q[j] * x + psi[j]))
+                v = terms[j]
                 half = 0.5 * amplitudes[j]
                 vu, vu_conj = v * u, v * u.conjugate()
                 for m in range(n_joints):
