@@ -16,7 +16,7 @@ one with the entry-point group `undulate.metrics`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Protocol
 
 import numpy as np
@@ -53,60 +53,24 @@ def body_excursion(trajectory: Trajectory) -> dict[str, Scalar]:
     return {"max_height_m": height, "max_lateral_m": lateral}
 
 
-class TorqueLoad:
+def torque_load(trajectory: Trajectory) -> dict[str, Scalar]:
     """How hard the servos work: RMS and peak applied torque over every joint [N·m].
 
     peak_joint is the 1-based joint (1 = head) where the peak occurred: the overload rule's view.
     """
-
-    description = "RMS and peak applied joint torque [N·m], and the joint of the peak"
-
-    def __call__(self, trajectory: Trajectory) -> dict[str, Scalar]:
-        """rms_Nm, peak_Nm and peak_joint of one trial."""
-        trajectory.require("joint_torques_Nm")
-        assert trajectory.joint_torques_Nm is not None
-        torque = np.asarray(trajectory.joint_torques_Nm, dtype=float)
-        flat = torque.ravel()
-        total = float(np.dot(flat, flat))
-        if np.isfinite(total):
-            return _torque_columns(total, flat.size, np.abs(torque).max(axis=0))
-        finite = np.isfinite(torque)  # skip the NaN samples
+    trajectory.require("joint_torques_Nm")
+    assert trajectory.joint_torques_Nm is not None
+    torque = np.asarray(trajectory.joint_torques_Nm, dtype=float)
+    flat = torque.ravel()
+    total = float(np.dot(flat, flat))
+    if np.isfinite(total):
+        rms, peak = math.sqrt(total / flat.size), np.abs(torque).max(axis=0)
+        joint = int(np.argmax(peak))
+    else:  # skip the NaN samples
+        finite = np.isfinite(torque)
         if not finite.any():
             raise MetricUndefined("no finite torque sample")
         rms = math.sqrt(float(np.mean(torque[finite] ** 2)))
         peak = np.fmax.reduce(np.abs(torque), axis=0)
         joint = int(np.nanargmax(peak))
-        return {"rms_Nm": rms, "peak_Nm": float(peak[joint]), "peak_joint": joint + 1}
-
-    def batch(self, trajectories: Sequence[Trajectory]) -> list[dict[str, Scalar] | None]:
-        """The call's columns of records of one shape, the peaks of all found in one pass.
-
-        None (left to the call) for a record with a non-finite torque, and for all where the
-        records lack the channel or differ in shape.
-        """
-        torques = [trajectory.joint_torques_Nm for trajectory in trajectories]
-        shapes = {None if torque is None else np.shape(torque) for torque in torques}
-        if len(shapes) != 1 or None in shapes:
-            return [None] * len(trajectories)
-        stacked = np.stack([np.asarray(torque, dtype=float) for torque in torques])
-        peaks = np.abs(stacked).max(axis=1)
-        found: list[dict[str, Scalar] | None] = []
-        for torque, peak in zip(stacked, peaks, strict=True):
-            flat = torque.ravel()
-            total = float(np.dot(flat, flat))
-            found.append(_torque_columns(total, flat.size, peak) if np.isfinite(total) else None)
-        return found
-
-
-def _torque_columns(total: float, n_values: int, peak: np.ndarray) -> dict[str, Scalar]:
-    """The columns from the sum of squared torques and each joint's peak |torque|."""
-    joint = int(np.argmax(peak))
-    return {
-        "rms_Nm": math.sqrt(total / n_values),
-        "peak_Nm": float(peak[joint]),
-        "peak_joint": joint + 1,
-    }
-
-
-#: Metric plugin ``torque_load`` (see `TorqueLoad`).
-torque_load = TorqueLoad()
+    return {"rms_Nm": rms, "peak_Nm": float(peak[joint]), "peak_joint": joint + 1}
