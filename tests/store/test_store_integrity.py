@@ -98,6 +98,23 @@ def test_run_json_records_the_commit_and_every_distribution_that_took_part(tmp_p
         assert len(git["commit"]) == 40 and isinstance(git["dirty"], bool)
 
 
+def test_the_distribution_of_a_module_is_the_one_a_scan_of_every_distribution_finds():
+    from importlib import metadata
+
+    from undulate.metrics.plugins import torque_load
+    from undulate.store import provenance
+
+    scanned = metadata.packages_distributions()
+    suppliers = [api.resolve_backend("rft"), torque_load, np.ndarray, h5py.File, pytest.raises]
+    quantum = pytest.importorskip("undulate_quantum_aa.plugin")
+    suppliers.append(quantum.QuantumAAReference)
+    for supplier in suppliers:
+        top = supplier.__module__.split(".")[0]
+        assert provenance.distribution_of(supplier) in scanned[top], top
+    # a module that no distribution is named after (PyYAML's yaml) is found by the scan
+    assert provenance._distribution_providing("yaml") in scanned["yaml"]
+
+
 def test_a_plugin_terrain_s_distribution_is_recorded(tmp_path):
     pytest.importorskip("undulate_anderson")
     scenario = validate_scenario({**SCENARIO, "terrain": {"kind": "anderson"}})
