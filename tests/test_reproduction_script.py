@@ -153,3 +153,18 @@ def test_a_split_run_runs_its_points_apart_and_reads_them_as_one(
     # one point extended to more trials: the summary row gives the range of counts
     assert script.execute(dataclasses.replace(run, points=(1.0,)), 3, 1, runs_dir)
     assert "| tiny | - | 2-3 |" in script.tables([run], runs_dir)
+
+
+def test_the_drake_family_figure_reads_the_golden_curve_from_the_published_table() -> None:
+    """The golden Drake rows of docs/reproduction.md, all 15 heights, as the figure draws them."""
+    path = SCRIPT.with_name("drake_fig5_family.py")
+    spec = importlib.util.spec_from_file_location("drake_fig5_family", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    golden = module.golden_from_table(module.TABLES)
+    heights = golden["terrain.perturbing_top_height_d"].tolist()
+    assert heights == [0, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.8, 0.9, 1]
+    first = golden.iloc[0]
+    assert first["D_per_period_mean_lambda"] == 0.988 and first["n_D_per_period"] == 100
+    assert first["D_per_period_std_lambda"] == pytest.approx(0.001 * 10)
