@@ -616,6 +616,10 @@ class BatchOneShort(ProgressInBatches):
         return super().batch(trajectories)[1:]
 
 
+class BatchNotCallable(ProgressInBatches):
+    batch = 3
+
+
 def test_well_behaved_metrics_pass():
     testing.check_metric(forward_progress)
     testing.check_metric(ProgressWithSummary(), name="progress_with_summary")
@@ -640,6 +644,7 @@ def test_well_behaved_metrics_pass():
         (BatchOffByARoundOff(), "metrics.batch"),
         (BatchWithAnotherReason(), "metrics.batch"),
         (BatchOneShort(), "metrics.batch"),
+        (BatchNotCallable(), "metrics.batch"),
     ],
     ids=lambda v: getattr(v, "__name__", type(v).__name__),
 )

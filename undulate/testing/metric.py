@@ -200,17 +200,23 @@ def _same_values(a: Mapping[str, Any] | None, b: Mapping[str, Any] | None) -> bo
     return True
 
 
+def _optional_method(found: Resolved, attribute: str, rule: str, argument: str) -> Any | None:
+    """The plugin's optional `attribute`, None if it has none; `rule` broken if not callable."""
+    method = getattr(found.obj, attribute, None)
+    if method is not None:
+        _require(
+            callable(method), rule, found.subject, f"{attribute} must be callable with {argument}"
+        )
+    return method
+
+
 def _check_per_configuration(metric: Any, name: str | None = None) -> None:
     found = _resolve(metric)
-    per_configuration = getattr(found.obj, "per_configuration", None)
+    per_configuration = _optional_method(
+        found, "per_configuration", "metrics.per_configuration", "the configuration's trial rows"
+    )
     if per_configuration is None:
         return
-    _require(
-        callable(per_configuration),
-        "metrics.per_configuration",
-        found.subject,
-        "per_configuration must be callable with the configuration's trial rows",
-    )
     import pandas as pd
 
     prefix = _name(found, name)
@@ -246,15 +252,9 @@ def _call(found: Resolved, record: Trajectory) -> Mapping[str, Any] | Exception:
 
 def _check_batch(metric: Any) -> None:
     found = _resolve(metric)
-    batch = getattr(found.obj, "batch", None)
+    batch = _optional_method(found, "batch", "metrics.batch", "a sequence of trajectories")
     if batch is None:
         return
-    _require(
-        callable(batch),
-        "metrics.batch",
-        found.subject,
-        "batch must be callable with a sequence of trajectories",
-    )
     full = _full_records()
     groups = [
         ("the probe records of one time base", [full[1], full[1], full[0]]),
