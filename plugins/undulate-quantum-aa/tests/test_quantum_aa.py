@@ -176,3 +176,24 @@ def test_the_figure_is_written(tmp_path):
     )
     assert [p.suffix for p in paths] == [".png", ".svg"]
     assert all(p.stat().st_size > 5000 for p in paths)
+
+
+def test_the_batch_gives_the_calls_values_on_rft_records_as_stored():
+    """Real records, not probes: RFT's golden sweep where robots lock, reverse and trap, read back
+    through the store's float32 form, measured as a shard at once and one at a time."""
+    from pathlib import Path
+
+    from undulate.backends.rft import RFTBackend
+    from undulate.scenario import configurations, load_scenario, trial_specs
+    from undulate.trajectory_format import as_read_back
+
+    scenario = load_scenario(Path(__file__).resolve().parents[3] / "scenarios" / "rft_golden.yaml")
+    for config in configurations(scenario)[::3]:
+        records = as_read_back(
+            RFTBackend.for_configuration(config).run_trials(config, trial_specs(config)[:40])
+        )
+        batched = quantum_aa.batch(records)
+        assert all(result is not None for result in batched)
+        assert batched == [quantum_aa(record) for record in records]
+    # a shard whose records differ in length (one terminated early) is left to the calls
+    assert quantum_aa.batch([records[0], records[1].truncated(100)]) == [None, None]

@@ -25,6 +25,15 @@ from undulate_quantum_aa.model import GOLDEN_BETA, reference_curve
 COLUMNS = ("occupation_ipr", "cells_visited")
 
 
+def _dwell_s(t: np.ndarray) -> np.ndarray:
+    """Each sample stands for the time until the next one (the last for the mean interval)."""
+    steps = np.diff(t)
+    dwell_s = np.empty(t.size)
+    dwell_s[:-1] = steps
+    dwell_s[-1] = (t[-1] + steps.mean()) - t[-1]
+    return dwell_s
+
+
 class QuantumAAReference:
     """Metric plugin ``quantum_aa``: the occupation IPR per trial, and the quantum reference."""
 
@@ -45,14 +54,10 @@ class QuantumAAReference:
         finite = np.isfinite(x)
         if finite.sum() < 2:
             raise MetricUndefined("fewer than two finite center-of-mass samples")
-        # Each sample stands for the time until the next one (the last for the mean interval).
-        steps = np.diff(t)
-        dwell_s = np.empty(t.size)
-        dwell_s[:-1] = steps
-        dwell_s[-1] = (t[-1] + steps.mean()) - t[-1]
+        dwell_s = _dwell_s(t)
         if not finite.all():
             x, dwell_s = x[finite], dwell_s[finite]
-        cell = np.floor(x / (self.cell_wavelengths * trajectory.wavelength_m)).astype(int)
+        cell = self._cells(x, trajectory.wavelength_m)
         offset = cell - cell.min()  # cells counted from the lowest visited; no sort needed
         visited = np.bincount(offset) > 0
         p = np.bincount(offset, weights=dwell_s)[visited] / dwell_s.sum()
@@ -77,11 +82,8 @@ class QuantumAAReference:
         t = first.time_s
         if t.size < 2 or not np.isfinite(x).all():
             return [None] * len(trajectories)
-        steps = np.diff(t)
-        dwell_s = np.empty(t.size)
-        dwell_s[:-1] = steps
-        dwell_s[-1] = (t[-1] + steps.mean()) - t[-1]
-        cell = np.floor(x / (self.cell_wavelengths * first.wavelength_m)).astype(int)
+        dwell_s = _dwell_s(t)
+        cell = self._cells(x, first.wavelength_m)
         offset = cell - cell.min(axis=1, keepdims=True)
         width = int(offset.max()) + 1
         flat = (offset + width * np.arange(len(trajectories))[:, None]).ravel()
@@ -94,6 +96,10 @@ class QuantumAAReference:
             p = times[visited] / total_s
             found.append({"occupation_ipr": float(np.sum(p**2)), "cells_visited": int(p.size)})
         return found
+
+    def _cells(self, x_m: np.ndarray, wavelength_m: float) -> np.ndarray:
+        """The base-lattice cell of each position."""
+        return np.floor(x_m / (self.cell_wavelengths * wavelength_m)).astype(int)
 
     @staticmethod
     def reference(
